@@ -19,7 +19,8 @@ from . import __version__
 from .errors import TravlibError
 
 #: Modules whose ``register(subparsers)`` adds commands, in ``--help`` order.
-COMMAND_MODULES = ["travlib.cli", "travlib.sim.cli"]
+COMMAND_MODULES = ["travlib.cli", "travlib.sim.cli", "travlib.classify.cli", "travlib.mapping.cli",
+                   "travlib.plan.cli"]
 
 
 def add_heightmap_source_args(parser: argparse.ArgumentParser) -> None:

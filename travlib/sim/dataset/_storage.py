@@ -267,6 +267,24 @@ class Dataset:
         """Boolean labels (traversable or turnable), one per sample."""
         return self.samples["label"].to_numpy(dtype=bool)
 
+    def balanced_indices(self, seed: int | np.random.Generator | None = None) -> np.ndarray:
+        """Sample indices of the class-balanced view: every sample of the minority class and as
+        many of the majority class, drawn without replacement; sorted (patch order).
+
+        ``seed`` (default: the dataset's own seed) fixes which majority samples are kept: the same
+        seed gives the same view. A dataset with a single class gives an empty view.
+        """
+        rng = np.random.default_rng(self.meta.get("seed") if seed is None else seed)
+        labels = self.labels
+        pos, neg = np.flatnonzero(labels), np.flatnonzero(~labels)
+        small, large = (pos, neg) if len(pos) <= len(neg) else (neg, pos)
+        keep = rng.choice(large, size=len(small), replace=False) if len(small) else large[:0]
+        return np.sort(np.concatenate([small, keep]))
+
+    def indices(self, balanced: bool = False, seed: int | np.random.Generator | None = None) -> np.ndarray:
+        """Indices of the natural view (every sample) or, with ``balanced``, of :meth:`balanced_indices`."""
+        return self.balanced_indices(seed) if balanced else np.arange(len(self))
+
     @property
     def spec_hash(self) -> str:
         return self.meta["config_hash"]

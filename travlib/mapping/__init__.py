@@ -1,0 +1,1 @@
+"""Dense oriented traversability maps over heightmaps (paper, Sec. IV-B, IV-C)."""

@@ -1,0 +1,1 @@
+"""Planning on probabilistic traversability maps (paper, Sec. IV-E)."""

@@ -209,12 +209,17 @@ def test_resume_keeps_written_runs(baseline, spec, tmp_path, monkeypatch):
     assert len(generate_dataset(spec, folder, workers=1, progress=False)) == len(ds) and not simulated
 
 
-def test_target_samples_keeps_the_smallest_prefix_of_runs(spec, tmp_path):
+def test_target_samples_keeps_the_smallest_prefix_of_runs_whose_balanced_view_reaches_it(spec, tmp_path):
     s = dataclasses.replace(spec, n_runs=None, target_samples=150)
     ds = generate_dataset(s, tmp_path / "t", workers=1, progress=False)
-    n = ds.runs()["n_samples"].to_numpy()
-    assert n.sum() == len(ds) >= 150 > n[:-1].sum()
-    assert ds.meta["counts"]["simulated_runs_total"] >= len(n)
+    runs = ds.runs()
+    pos = runs["n_positive"].to_numpy()
+    neg = runs["n_samples"].to_numpy() - pos
+    balanced = 2 * np.minimum(np.cumsum(pos), np.cumsum(neg))
+    assert runs["n_samples"].sum() == len(ds)
+    assert balanced[-1] >= 150 > (balanced[-2] if len(balanced) > 1 else 0)
+    assert len(ds.balanced_indices()) == balanced[-1] == ds.meta["counts"]["balanced_samples"]
+    assert ds.meta["counts"]["simulated_runs_total"] >= len(runs)
 
 
 def test_excluded_runs_are_counted_and_never_labelled(spec, tmp_path, monkeypatch):
@@ -227,13 +232,13 @@ def test_excluded_runs_are_counted_and_never_labelled(spec, tmp_path, monkeypatc
         res = real(*args, **kwargs)
         calls.append(1)
         if len(calls) % 2 == 0:
-            return dataclasses.replace(res, end_reason="flipped", excluded=True)
+            return dataclasses.replace(res, end_reason="blew_up", excluded=True)
         return res
 
     monkeypatch.setattr(run_module, "simulate_run", flaky)
     ds = generate_dataset(spec, tmp_path / "x", workers=1, progress=False)
     c = ds.meta["counts"]
-    assert c["excluded_runs"] == 3 and c["excluded_by_reason"] == {"flipped": 3}
+    assert c["excluded_runs"] == 3 and c["excluded_by_reason"] == {"blew_up": 3}
     runs = ds.runs()
     excluded = runs.loc[runs["excluded"], "run_id"].tolist()
     assert excluded == [1, 3, 5] and (runs.loc[runs["excluded"], "n_samples"] == 0).all()
@@ -318,3 +323,45 @@ def test_summary_row_matches_the_counts(baseline):
     assert row["runs"] == c["runs"] and row["samples"] == c["samples"] == len(baseline)
     assert row["label"] == "traversable" and 0 <= row["positive fraction"] <= 1
     assert row["x real time per core"] > 0
+
+
+def test_summary_fractions_and_counts_equal_a_recomputation_from_the_samples(baseline):
+    s = baseline.samples
+    c = baseline.meta["counts"]
+    runs = baseline.runs()
+    assert c["positive_fraction"] == pytest.approx(s["label"].mean())
+    assert c["negative_fraction"] == pytest.approx(1 - s["label"].mean())
+    assert c["stop_sites"] == s.loc[~s["label"], "stop_site"].nunique()
+    assert c["balanced_samples"] == 2 * min(s["label"].sum(), (~s["label"]).sum())
+    assert c["runs"] == len(runs) and c["end_reasons"] == runs["end_reason"].value_counts().to_dict()
+    assert c["failures_by_reason"] == {k: v for k, v in c["end_reasons"].items() if k in ("flipped", "fell")}
+    row = baseline.summary()
+    assert row["stop sites"] == c["stop_sites"] and row["balanced samples"] == c["balanced_samples"]
+
+
+def test_stop_sites_group_the_samples_of_one_stop(baseline):
+    s = baseline.samples
+    assert (s.loc[s["label"], "stop_site"] == -1).all() and (s.loc[~s["label"], "stop_site"] >= 0).all()
+    neg = s[~s["label"]]
+    assert neg["stop_site"].nunique() >= 1
+    for _, site in neg.groupby("stop_site"):
+        assert site["run_id"].nunique() == 1                       # a site belongs to one run
+        first = site.iloc[0]
+        d = np.hypot(site["x_m"] - first["x_m"], site["y_m"] - first["y_m"])
+        assert d.max() <= 0.25 + 1e-9                              # ... and to one place
+    # ids are dense and increase with the run
+    ids = neg.drop_duplicates("stop_site")
+    assert ids["stop_site"].tolist() == list(range(len(ids)))
+    assert ids["run_id"].is_monotonic_increasing
+
+
+def test_balanced_view_is_half_and_half_and_seeded(baseline):
+    idx = baseline.balanced_indices()
+    labels = baseline.labels[idx]
+    assert len(idx) == 2 * min(baseline.labels.sum(), (~baseline.labels).sum()) > 0
+    assert labels.sum() == (~labels).sum() and np.all(np.diff(idx) > 0)
+    assert np.array_equal(idx, baseline.balanced_indices())
+    assert np.array_equal(baseline.balanced_indices(7), baseline.balanced_indices(7))
+    assert not np.array_equal(baseline.balanced_indices(7), baseline.balanced_indices(8))
+    assert np.array_equal(baseline.indices(), np.arange(len(baseline)))
+    assert np.array_equal(baseline.indices(balanced=True, seed=7), baseline.balanced_indices(7))

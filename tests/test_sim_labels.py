@@ -111,3 +111,27 @@ def test_a_turn_cut_short_is_labelled_only_if_it_got_there():
     # the window follows the run config: a longer window of a slower robot
     cfg = RunConfig(speed_mps=0.05)
     assert turn_window_s(cfg) == pytest.approx(3 * turn_window_s())
+
+
+def test_last_horizon_of_a_failed_run_is_non_traversable():
+    t = np.arange(100) / RATE
+    poses = run(0.15 * t, 0 * t, 0.0)                      # moving forward until the event
+    progress, label = traversability_labels(poses, failed=True)
+    assert label[:-20].all() and not label[-20:].any()
+    assert not np.isnan(progress).any()
+    np.testing.assert_allclose(progress[-20:], 0.15 * (t[-1] - t[-20:]), atol=1e-12)
+
+
+def test_driving_off_a_50cm_ledge_gives_non_traversable_samples_before_the_fall():
+    from travlib import Heightmap
+    from travlib.sim import FAILURE_REASONS, simulate_run
+
+    x = (np.arange(300) + 0.5) * 0.02
+    ledge = Heightmap(np.tile(np.where(x > 3.0, -0.5, 0.0), (120, 1)), 0.02)
+    r = simulate_run(ledge, (1.8, 1.2, 0.0), RunConfig())
+    assert r.end_reason in FAILURE_REASONS
+    progress, label = traversability_labels(r.poses, failed=True)
+    t = r.poses["t_s"].to_numpy()
+    before = t > t[-1] - 1.0
+    assert not label[before].any() and label[t < 2.0].all()
+    assert (progress[before] > 0).any()                    # it was moving forward, into the fall

@@ -85,11 +85,11 @@ def test_a_second_robot_by_config_alone(monkeypatch):
     monkeypatch.setitem(ROBOTS, weak.name, weak)
     z = np.zeros((100, 200))
     x = (np.arange(200) + 0.5) * 0.02
-    z[:, x > 2.3] = 0.05                                         # a 5 cm step
+    z[:, x > 2.3] = 0.03                                         # a 3 cm step
     hm = Heightmap(z, 0.02)
     base = RunConfig(max_duration_s=12.0)
     strong = simulate_run(hm, (1.2, 1.0, 0.0), base)
     weak_run = simulate_run(hm, (1.2, 1.0, 0.0), dataclasses.replace(base, robot="p3at_weak"))
     assert weak_run.robot == "p3at_weak"
     assert strong.poses["x_m"].iloc[-1] > 2.9                   # over the step
-    assert weak_run.end_reason == "stuck" and weak_run.poses["x_m"].iloc[-1] < 2.3
+    assert weak_run.end_reason == "timeout" and weak_run.poses["x_m"].iloc[-1] < 2.3

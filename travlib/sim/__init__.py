@@ -8,7 +8,7 @@ World (:mod:`travlib.sim.world`)
     :class:`PhysicsConfig` (production defaults, ``PhysicsConfig.reference()``),
     :class:`Simulator`, :func:`get_simulator`, :class:`Terrain`, :func:`terrain_grid`, :class:`TerrainGrid`.
 Runs (:mod:`travlib.sim.run`)
-    :class:`RunConfig`, :class:`StartPose`, :class:`RunResult`,
+    :class:`RunConfig`, :class:`StartPose`, :class:`RunResult`, :func:`footprint_fit`,
     :func:`sample_start_pose`, :func:`simulate_run`, :func:`forward_progress_m`,
     :func:`turned_angle_rad`, :func:`turn_window_s`, :func:`is_turnable`.
 """
@@ -20,9 +20,9 @@ from . import _quiet  # noqa: F401  (imports pybullet once, without its C-level 
 # Names are imported on first use (PEP 562): ``travlib --help`` needs none of them.
 _EXPORTS = {
     "robots": ("ROBOTS", "WHEEL_SHAPES", "RobotSpec", "get_robot"),
-    "run": ("END_REASONS", "EXCLUDED_REASONS", "MODES", "POSE_COLUMNS", "RunConfig", "RunResult",
-            "StartPose", "forward_progress_m", "is_turnable", "sample_start_pose", "simulate_run",
-            "turn_window_s", "turned_angle_rad"),
+    "run": ("END_REASONS", "EXCLUDED_REASONS", "FAILURE_REASONS", "MODES", "POSE_COLUMNS", "RunConfig",
+            "RunResult", "StartPose", "footprint_fit", "forward_progress_m", "is_turnable",
+            "sample_start_pose", "simulate_run", "turn_window_s", "turned_angle_rad"),
     "world": ("PhysicsConfig", "Simulator", "Terrain", "TerrainGrid", "get_simulator", "terrain_grid"),
 }
 _MODULE_OF = {name: module for module, names in _EXPORTS.items() for name in names}

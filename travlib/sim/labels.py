@@ -12,6 +12,17 @@ Traversability (straight runs)
     those poses get no label and are dropped. ``progress`` is
     :func:`travlib.sim.run.forward_progress_m`, the simulator's own measure.
 
+    A run that ends in a flip or a fall (``failed``, see
+    :data:`travlib.sim.run.FAILURE_REASONS`) did not get through: its poses within
+    ``T`` of the event are *non-traversable* (moving forward while falling is not
+    progress), with ``progress`` measured up to the event.
+
+Stop sites
+    A non-traversable sample belongs to a *stop site*, one place where the robot was
+    stopped: :func:`stop_sites` groups, in time order, the non-traversable samples of
+    a run that lie within ``stop_site_radius_m`` of the first sample of the current
+    site, so that the many copies of one stopped pose (20 per second) count once.
+
 Turnability (turn-in-place runs)
     A turn run starts at rest at its start pose and commands a rotation in one
     direction (``turn_ccw`` or ``turn_cw``). Its *start pose* (``t = 0``, the first
@@ -35,7 +46,7 @@ import numpy as np
 from ..errors import TravlibError
 from .run import RunConfig, forward_progress_m, turn_window_s, turned_angle_rad
 
-__all__ = ["LabelConfig", "traversability_labels", "turnability_labels"]
+__all__ = ["LabelConfig", "stop_sites", "traversability_labels", "turnability_labels"]
 
 
 @dataclass(frozen=True)
@@ -48,10 +59,14 @@ class LabelConfig:
         ``T``: the look-ahead of the traversability label [s].
     threshold_m : float
         ``d``: progress along the heading needed within ``T`` [m].
+    stop_site_radius_m : float
+        Non-traversable samples of a run this close to the first sample of a stop site
+        belong to it [m] (half the robot's length).
     """
 
     horizon_s: float = 1.0  # [s]
     threshold_m: float = 0.12  # [m]
+    stop_site_radius_m: float = 0.25  # [m]
 
     def __post_init__(self) -> None:
         if not np.isfinite(self.horizon_s) or self.horizon_s <= 0:
@@ -69,7 +84,8 @@ def _check_times(poses) -> None:
         raise TravlibError("poses must have strictly increasing times t_s")
 
 
-def traversability_labels(poses, config: LabelConfig = LabelConfig()) -> tuple[np.ndarray, np.ndarray]:
+def traversability_labels(poses, config: LabelConfig = LabelConfig(),
+                          failed: bool = False) -> tuple[np.ndarray, np.ndarray]:
     """Traversability of every pose of one straight run.
 
     Parameters
@@ -78,14 +94,18 @@ def traversability_labels(poses, config: LabelConfig = LabelConfig()) -> tuple[n
         One run at a regular rate: columns ``t_s, x_m, y_m, yaw_rad``.
     config : LabelConfig
         ``horizon_s`` (T) and ``threshold_m`` (d).
+    failed : bool
+        The run ended in a flip or a fall: the poses of its last ``T`` are non-traversable.
 
     Returns
     -------
     progress_m : numpy.ndarray
-        Displacement from ``t`` to ``t + T`` along the heading at ``t`` [m]; NaN for the
-        last ``T`` (no pose at ``t + T``).
+        Displacement from ``t`` to ``t + T`` along the heading at ``t`` [m]; for the last
+        ``T``, NaN (no pose at ``t + T``) or, for a failed run, the displacement to the last
+        pose.
     label : numpy.ndarray
-        ``progress_m > threshold_m`` (bool), False where unlabelled.
+        ``progress_m > threshold_m`` (bool), False where unlabelled and for the last ``T`` of
+        a failed run.
 
     Examples
     --------
@@ -101,8 +121,45 @@ def traversability_labels(poses, config: LabelConfig = LabelConfig()) -> tuple[n
         return np.zeros(0), np.zeros(0, dtype=bool)
     progress = forward_progress_m(poses, config.horizon_s)
     with np.errstate(invalid="ignore"):
-        label = progress > config.threshold_m
-    return progress, label & ~np.isnan(progress)
+        label = (progress > config.threshold_m) & ~np.isnan(progress)
+    if failed:
+        tail = np.isnan(progress)
+        x, y, yaw = (np.asarray(poses[c], dtype=np.float64) for c in ("x_m", "y_m", "yaw_rad"))
+        progress[tail] = (x[-1] - x[tail]) * np.cos(yaw[tail]) + (y[-1] - y[tail]) * np.sin(yaw[tail])
+    return progress, label
+
+
+def stop_sites(x_m, y_m, negative, radius_m: float = LabelConfig().stop_site_radius_m) -> np.ndarray:
+    """Stop-site index of each sample of one run (module docstring); -1 for positive samples.
+
+    Parameters
+    ----------
+    x_m, y_m : array_like
+        Positions of the run's samples, in time order [m].
+    negative : array_like of bool
+        Which samples are non-traversable (or not turnable).
+    radius_m : float
+        A negative sample within this distance of the current site's first sample joins it.
+
+    Returns
+    -------
+    numpy.ndarray
+        int64 site indices ``0, 1, ...`` in order of appearance, -1 where ``negative`` is False.
+
+    Examples
+    --------
+    >>> stop_sites([0.0, 0.01, 0.5, 1.0, 1.02], [0, 0, 0, 0, 0], [True, True, False, True, True]).tolist()
+    [0, 0, -1, 1, 1]
+    """
+    x, y = np.asarray(x_m, dtype=np.float64), np.asarray(y_m, dtype=np.float64)
+    neg = np.asarray(negative, dtype=bool)
+    out = np.full(len(neg), -1, dtype=np.int64)
+    site, anchor = -1, (np.inf, np.inf)
+    for i in np.flatnonzero(neg):
+        if (x[i] - anchor[0]) ** 2 + (y[i] - anchor[1]) ** 2 > radius_m ** 2:
+            site, anchor = site + 1, (x[i], y[i])
+        out[i] = site
+    return out
 
 
 def turnability_labels(poses, mode: str, config: RunConfig | None = None) -> tuple[np.ndarray, np.ndarray]:

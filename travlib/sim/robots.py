@@ -133,9 +133,27 @@ def urdf_path(spec: RobotSpec, wheel_shape: str = "cylinder") -> Iterator[str]:
 
 #: A Pioneer 3-AT-like robot. Sources (also cited in the URDF): the paper
 #: (49 x 50 x 29 cm), the P3-AT datasheet (12 kg, 21.5 cm tyres, 50.8 x 49.7 x
-#: 27.7 cm, 0.7 m/s), the Webots ``Pioneer3at`` model (axles at x = +-0.133 m,
-#: wheels at y = +-0.197 m, motor torque limit 20 N m, 6.4 rad/s) and the ROS
-#: p3at description (wheel separation 0.4 m, axles at +0.135 / -0.134 m).
+#: 27.7 cm, 0.7 m/s, 140 deg/s, payload 12 kg on flat floor, maximum
+#: traversable grade 35 %), the Webots ``Pioneer3at`` model (axles at
+#: x = +-0.133 m, wheels at y = +-0.197 m, 6.4 rad/s) and the ROS p3at
+#: description (wheel separation 0.4 m, axles at +0.135 / -0.134 m).
+#:
+#: Wheel torque: the Webots model's 20 N m per wheel lets four wheels push with up
+#: to 744 N against the robot's 118 N weight, so only friction limited the model
+#: (it climbed 35 degree slopes, reared up and flipped over tall ridges). The limit
+#: is set from two datasheet figures instead. The maximum traversable grade, 35 %
+#: (19.3 degrees), would ask for 1.6 to 1.8 N m (the model then stalls on 21 to 23
+#: degree ramps), but with so little torque it no longer turns in place as the
+#: datasheet's 140 deg/s (69 % of the no-slip rate) says it does: 35 degrees in the
+#: 4.1 s turn window clockwise against 73 counter-clockwise at 1.8 N m. 2.5 N m is
+#: the lowest limit, in steps of 0.5 N m, at which it turns evenly (77 / 81 degrees,
+#: as at 20 N m: 92 / 96); it climbs 25 degree ramps (47 %) at 85 % of its speed
+#: and stalls on 30 degrees and steeper: steeper than the datasheet's 35 %, the
+#: compromise we accept. The datasheet's payload (12 kg on flat floor) costs no
+#: torque on flat ground. Its 10 cm step is not reached (the model climbs 3 cm and
+#: stalls at 5 cm with its front wheels up), nor was it by the paper's real robot,
+#: which could not cross a 6 cm bar. Chapter 2 tabulates the behaviours at 20 and
+#: 2.5 N m (:func:`travlib.sim.behaviour.behaviour_table`).
 P3AT = RobotSpec(
     name="p3at",
     urdf_by_wheel_shape=(("cylinder", "p3at.urdf"), ("sphere_ring", "p3at_sphere_ring.urdf")),
@@ -150,7 +168,7 @@ P3AT = RobotSpec(
     wheelbase_m=0.268,
     base_height_m=0.16,
     ground_clearance_m=0.08,
-    max_wheel_torque_nm=20.0,
+    max_wheel_torque_nm=2.5,
     max_wheel_speed_radps=6.4,
     wheel_friction=1.0,
     # The P3-AT turns at 140 deg/s with its 0.7 m/s top speed (Webots guide), 69 %

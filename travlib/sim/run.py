@@ -9,23 +9,48 @@ robot's pose is sampled at ``sample_rate_hz`` of *simulated* time into a
 velocities in the world frame of :mod:`travlib.heightmap`, angles in radians,
 ``yaw`` counter-clockwise from ``+x``; ``t_s = 0`` is the end of settling).
 
+The run protocol (the paper's public simulation)
+------------------------------------------------
+A straight run lasts a fixed ``max_duration_s`` (20 s) of simulated time: a robot
+that stops keeps pushing, and every second it spends stopped is non-traversable
+data. It ends early only at the map's edge margin, on a flip, a fall or a physics
+failure. Ending a run once the robot is stuck (the ``"stuck"`` reason) is an
+option (``stuck_exit``), off by default.
+
 End of a run (``RunResult.end_reason``)
 ---------------------------------------
+``"timeout"``
+    ``max_duration_s`` elapsed (turn runs: the turn window, see below).
 ``"edge"``
     The robot's centre left the region where its 1.2 m patch stays inside
     known terrain: closer than ``edge_margin_m`` to the map's border or to an
-    unknown cell (or it left the inner part of the cropped heightfield,
-    ``end_detail`` says which).
+    unknown cell (``end_detail`` says which).
 ``"stuck"``
-    Straight runs: it moved less than ``stuck_distance_m`` over the last
-    ``stuck_time_s``.
-``"timeout"``
-    ``max_duration_s`` elapsed (turn runs: the turn window, see below).
-``"flipped"``, ``"fell_through"``, ``"blew_up"``
-    ``|roll|`` or ``|pitch|`` beyond ``flip_angle_rad``; the base more than
-    ``fall_depth_m`` below the terrain under it; a non-finite state or a speed
-    beyond ``max_speed_mps`` / ``max_angular_speed_radps``. These runs are
-    ``excluded``: their poses are kept for inspection but must not be labelled.
+    Only with ``stuck_exit``: it moved less than ``stuck_distance_m`` over the
+    last ``stuck_time_s``.
+``"flipped"``, ``"fell"``
+    Outcomes (:data:`FAILURE_REASONS`): ``|roll|`` or ``|pitch|`` beyond
+    ``flip_angle_rad``; the base dropped more than ``fall_drop_m`` within
+    ``fall_window_s`` (it drove off a ledge or into a hole). The robot did not get
+    through: such runs are kept and labelled, the poses within ``T`` before the
+    event being non-traversable (:mod:`travlib.sim.labels`).
+``"fell_through"``, ``"blew_up"``
+    Physics failures (:data:`EXCLUDED_REASONS`): the base more than
+    ``fall_depth_m`` *below* the terrain surface under it (it went through the
+    heightfield); a non-finite state or a speed beyond ``max_speed_mps`` /
+    ``max_angular_speed_radps``. These runs are ``excluded``: their poses are
+    kept for inspection but are not labelled.
+``"done"``
+    ``mode="follow"``: the controller said the run is over.
+
+Following a controller
+----------------------
+``mode="follow"`` hands the wheels to a ``controller(pose_row)`` called at every
+pose sample with the current row of :data:`POSE_COLUMNS` (a 1-D array); it
+returns the tyre speeds ``(left_mps, right_mps)`` to apply until the next sample,
+or ``None`` to end the run (``"done"``). Path following (:mod:`travlib.plan`)
+uses it; the run still ends at ``max_duration_s``, the edge margin, a flip, a
+fall or a physics failure.
 
 Turning in place
 ----------------
@@ -60,13 +85,16 @@ POSE_COLUMNS = ("t_s", "x_m", "y_m", "z_m", "roll_rad", "pitch_rad", "yaw_rad",
                 "vx_mps", "vy_mps", "vz_mps", "wx_radps", "wy_radps", "wz_radps")
 
 #: Values of ``RunResult.end_reason``.
-END_REASONS = ("edge", "stuck", "timeout", "flipped", "fell_through", "blew_up")
+END_REASONS = ("timeout", "edge", "stuck", "flipped", "fell", "fell_through", "blew_up", "done")
 
-#: End reasons whose runs are excluded from datasets.
-EXCLUDED_REASONS = frozenset({"flipped", "fell_through", "blew_up"})
+#: End reasons that are outcomes: the robot did not get through (labelled, see the module docstring).
+FAILURE_REASONS = frozenset({"flipped", "fell"})
+
+#: End reasons of physics failures, whose runs are excluded from datasets.
+EXCLUDED_REASONS = frozenset({"fell_through", "blew_up"})
 
 #: Run modes.
-MODES = ("straight", "turn_ccw", "turn_cw")
+MODES = ("straight", "turn_ccw", "turn_cw", "follow")
 
 #: Smallest edge margin that keeps a 1.2 m patch of any orientation inside the map [m].
 MIN_EDGE_MARGIN_M = PATCH_SIDE_M / math.sqrt(2.0)
@@ -85,10 +113,13 @@ class RunConfig:
     speed_mps : float
         Commanded tyre surface speed [m/s] (the paper's 15 cm/s).
     max_duration_s : float
-        Longest straight run [s] of simulated time after settling.
+        Length of a straight run [s] of simulated time after settling (the paper's 20 s;
+        shorter only at the edge margin, a flip, a fall or a physics failure).
+    stuck_exit : bool
+        End a straight run once it is stuck (off: the paper's protocol).
     stuck_time_s, stuck_distance_m : float
-        A straight run is stuck (and ends) once the robot moved less than
-        ``stuck_distance_m`` [m] in the horizontal plane over ``stuck_time_s`` [s].
+        With ``stuck_exit``, a straight run is stuck (and ends) once the robot moved less
+        than ``stuck_distance_m`` [m] in the horizontal plane over ``stuck_time_s`` [s].
     sample_rate_hz : float
         Pose samples per second of simulated time.
     settle_time_s : float
@@ -99,8 +130,18 @@ class RunConfig:
         the robot's 1.2 m patch is inside known terrain whatever its heading.
     flip_angle_rad : float
         ``|roll|`` or ``|pitch|`` beyond it is a flip [rad].
+    fall_drop_m, fall_window_s : float
+        The base dropping more than ``fall_drop_m`` [m] within ``fall_window_s`` [s] is a
+        fall (driving off a ledge: free fall covers 0.25 m in 0.23 s, driving down a 40 degree
+        slope at 0.15 m/s drops 0.05 m in 0.5 s).
     fall_depth_m : float
-        Base this far below the terrain height at its position is a fall through [m].
+        Base this far below the terrain height at its position is a fall through the
+        terrain (a physics failure) [m].
+    start_max_spread_m, start_max_slope_rad : float
+        Where a start pose may be drawn (:func:`sample_start_pose`): the terrain under the
+        robot's footprint deviates from its best-fit plane by a spread (max minus min) of at
+        most ``start_max_spread_m`` [m] (the ground clearance: no wall, ledge or roof edge
+        under the robot) and that plane is tilted by at most ``start_max_slope_rad``.
     max_speed_mps, max_angular_speed_radps : float
         Base speeds beyond which the physics is considered to have blown up.
     turn_angle_rad, turn_window_factor : float
@@ -113,14 +154,19 @@ class RunConfig:
     """
 
     speed_mps: float = 0.15
-    max_duration_s: float = 30.0
+    max_duration_s: float = 20.0
+    stuck_exit: bool = False
     stuck_time_s: float = 3.0
     stuck_distance_m: float = 0.10
     sample_rate_hz: float = 20.0
     settle_time_s: float = 1.0
     edge_margin_m: float = 0.85
     flip_angle_rad: float = math.radians(75.0)
+    fall_drop_m: float = 0.25
+    fall_window_s: float = 0.5
     fall_depth_m: float = 0.25
+    start_max_spread_m: float = 0.08
+    start_max_slope_rad: float = math.radians(30.0)
     max_speed_mps: float = 10.0
     max_angular_speed_radps: float = 50.0
     turn_angle_rad: float = math.pi / 4
@@ -132,8 +178,9 @@ class RunConfig:
         get_robot(self.robot)
         if isinstance(self.physics, dict):
             object.__setattr__(self, "physics", PhysicsConfig.from_dict(self.physics))
-        for name in ("speed_mps", "max_duration_s", "stuck_time_s", "sample_rate_hz",
-                     "flip_angle_rad", "fall_depth_m", "turn_angle_rad", "turn_window_factor"):
+        for name in ("speed_mps", "max_duration_s", "stuck_time_s", "sample_rate_hz", "flip_angle_rad",
+                     "fall_drop_m", "fall_window_s", "fall_depth_m", "start_max_spread_m",
+                     "start_max_slope_rad", "turn_angle_rad", "turn_window_factor"):
             value = getattr(self, name)
             if not (value > 0 and math.isfinite(value)):
                 raise TravlibError(f"RunConfig.{name} must be positive, got {value}")
@@ -252,21 +299,56 @@ def _known_window_mask(heightmap: Heightmap, half_side_m: float) -> np.ndarray:
     return mask
 
 
+def footprint_fit(heightmap: Heightmap, x_m, y_m, yaw_rad, spec: RobotSpec,
+                  points_per_side: int = 9) -> tuple[np.ndarray, np.ndarray]:
+    """How the terrain under the robot's footprint departs from a plane, at poses ``(x, y, yaw)``.
+
+    The heights at a ``points_per_side`` x ``points_per_side`` lattice over the footprint
+    (``length_m`` x ``width_m``, bilinear) are fitted by a least-squares plane.
+
+    Returns
+    -------
+    spread_m : numpy.ndarray
+        Max minus min of the residuals from the plane [m] (about ``h`` astride a step of
+        height ``h``); NaN where a point is unknown or off the map.
+    slope_rad : numpy.ndarray
+        Tilt of the plane [rad].
+    """
+    x, y, yaw = (np.atleast_1d(np.asarray(a, dtype=np.float64)) for a in (x_m, y_m, yaw_rad))
+    u, v = np.meshgrid(np.linspace(-spec.length_m / 2, spec.length_m / 2, points_per_side),
+                       np.linspace(-spec.width_m / 2, spec.width_m / 2, points_per_side))
+    u, v = u.ravel(), v.ravel()
+    c, s = np.cos(yaw)[:, None], np.sin(yaw)[:, None]
+    z = heightmap.height_at(x[:, None] + c * u - s * v, y[:, None] + s * u + c * v)   # (n, points)
+    design = np.stack([u, v, np.ones_like(u)], axis=1)                              # robot frame
+    coef = np.nan_to_num(z) @ np.linalg.pinv(design).T                               # (n, 3)
+    resid = z - coef @ design.T
+    spread = resid.max(axis=1) - resid.min(axis=1)                                   # NaN if any NaN
+    slope = np.arctan(np.hypot(coef[:, 0], coef[:, 1]))
+    return spread, np.where(np.isnan(spread), np.nan, slope)
+
+
 def sample_start_pose(heightmap: Heightmap, config: RunConfig | None = None,
                       rng: int | np.random.Generator | None = None,
                       valid_mask: np.ndarray | None = None) -> StartPose:
-    """Draw a random start pose: ``x``, ``y`` and ``yaw`` independent and uniform.
+    """Draw a random start pose where the robot could stand: ``x``, ``y`` and ``yaw`` uniform,
+    kept only where the footprint could rest.
 
-    ``(x, y)`` is uniform over the region where the robot's patch is inside the
-    map and known (``edge_margin_m`` from the border and from unknown cells)
-    and, if given, ``valid_mask`` is true at the cell under it; ``yaw`` is
-    uniform in ``[-pi, pi)`` whatever the position.
+    Candidates ``(x, y, yaw)`` are drawn independently and uniformly (``(x, y)`` over the
+    region where the robot's patch is inside the map and known, ``edge_margin_m`` from the
+    border and from unknown cells, and where ``valid_mask`` is true at the cell under it;
+    ``yaw`` in ``[-pi, pi)``); the first candidate whose footprint could rest on the terrain
+    is returned. *Could rest* (:func:`footprint_fit`): the heights under the footprint depart
+    from their best-fit plane by a spread of at most ``start_max_spread_m`` (0.08 m, the
+    ground clearance: the robot does not straddle a wall, a ledge or a roof edge) and the
+    plane is tilted by at most ``start_max_slope_rad`` (30 degrees). On smooth terrain every
+    candidate passes, so ``x``, ``y`` and ``yaw`` stay independent and uniform.
 
     Parameters
     ----------
     heightmap : Heightmap
     config : RunConfig, optional
-        For ``edge_margin_m``; defaults to ``RunConfig()``.
+        For ``edge_margin_m``, the start rule and the robot; defaults to ``RunConfig()``.
     rng : int, numpy.random.Generator or None
         Seed or generator.
     valid_mask : numpy.ndarray of bool, optional
@@ -275,7 +357,7 @@ def sample_start_pose(heightmap: Heightmap, config: RunConfig | None = None,
     Raises
     ------
     TravlibError
-        If ``valid_mask`` has the wrong shape or no cell is allowed.
+        If ``valid_mask`` has the wrong shape or no allowed pose is found.
     """
     config = config or RunConfig()
     rng = np.random.default_rng(rng)
@@ -300,9 +382,16 @@ def sample_start_pose(heightmap: Heightmap, config: RunConfig | None = None,
         iy = np.clip((y / res).astype(np.int64), 0, ny - 1)
         ok = np.flatnonzero(allowed[iy, ix])
         if len(ok):
-            i = ok[0]
-            return StartPose(float(x[i]), float(y[i]), float(yaw[i]))
-    raise TravlibError(f"heightmap {heightmap.name!r}: no valid start position found in 256000 draws")
+            spread, slope = footprint_fit(heightmap, x[ok], y[ok], yaw[ok], config.robot_spec)
+            with np.errstate(invalid="ignore"):
+                rest = ok[(spread <= config.start_max_spread_m) & (slope <= config.start_max_slope_rad)]
+            if len(rest):
+                i = rest[0]
+                return StartPose(float(x[i]), float(y[i]), float(yaw[i]))
+    raise TravlibError(f"heightmap {heightmap.name!r}: no start pose where the robot could stand found in "
+                       f"256000 draws (edge margin, known cells, mask, footprint spread <= "
+                       f"{config.start_max_spread_m} m and slope <= "
+                       f"{math.degrees(config.start_max_slope_rad):.0f} deg)")
 
 
 # ------------------------------------------------------------------------ runs
@@ -350,7 +439,7 @@ class _Region:
 
 
 def simulate_run(heightmap: Heightmap, start_pose, config: RunConfig | None = None,
-                 mode: str = "straight", sim: Simulator | None = None) -> RunResult:
+                 mode: str = "straight", sim: Simulator | None = None, controller=None) -> RunResult:
     """Simulate one run of the robot from ``start_pose`` on ``heightmap``.
 
     Parameters
@@ -359,11 +448,15 @@ def simulate_run(heightmap: Heightmap, start_pose, config: RunConfig | None = No
     start_pose : StartPose or (x_m, y_m, yaw_rad)
         The robot's centre and heading; its footprint must lie on known terrain.
     config : RunConfig, optional
-        Defaults to ``RunConfig()`` (production physics).
-    mode : {"straight", "turn_ccw", "turn_cw"}
-        Drive straight ahead, or turn in place counter-clockwise / clockwise.
+        Defaults to ``RunConfig()`` (production physics, the paper's 20 s protocol).
+    mode : {"straight", "turn_ccw", "turn_cw", "follow"}
+        Drive straight ahead, turn in place counter-clockwise / clockwise, or follow
+        ``controller`` (module docstring).
     sim : Simulator, optional
         The simulator to use; defaults to this process's :func:`get_simulator`.
+    controller : callable, optional
+        With ``mode="follow"``: ``controller(pose_row) -> (left_mps, right_mps)`` or ``None``
+        (end the run), called at every pose sample with the row of :data:`POSE_COLUMNS`.
 
     Returns
     -------
@@ -373,12 +466,15 @@ def simulate_run(heightmap: Heightmap, start_pose, config: RunConfig | None = No
     Raises
     ------
     TravlibError
-        Unknown mode, or a start pose whose footprint is not on known terrain.
+        Unknown mode, a controller missing or given without ``mode="follow"``, or a start
+        pose whose footprint is not on known terrain.
     """
     wall0, cpu0 = time.perf_counter(), time.process_time()
     config = config or RunConfig()
     if mode not in MODES:
         raise TravlibError(f"unknown run mode {mode!r}; known: {', '.join(MODES)}")
+    if (mode == "follow") != (controller is not None):
+        raise TravlibError("mode='follow' needs a controller, and a controller needs mode='follow'")
     start = StartPose.of(start_pose)
     spec, physics = config.robot_spec, config.physics
     sim = sim or get_simulator()
@@ -409,16 +505,19 @@ def simulate_run(heightmap: Heightmap, start_pose, config: RunConfig | None = No
         if np.all(np.isfinite(pos)):
             terrain.cover(pos[0], pos[1], reach)
     v = config.speed_mps
-    left, right = {"straight": (v, v), "turn_ccw": (-v, v), "turn_cw": (v, -v)}[mode]
-    sim.drive(robot, left, right)
+    if mode != "follow":
+        sim.drive(robot, *{"straight": (v, v), "turn_ccw": (-v, v), "turn_cw": (v, -v)}[mode])
 
-    duration = config.max_duration_s if mode == "straight" else turn_window_s(config)
+    duration = turn_window_s(config) if mode in ("turn_ccw", "turn_cw") else config.max_duration_s
     n_max = int(round(duration * config.sample_rate_hz))
     n_stuck = int(round(config.stuck_time_s * config.sample_rate_hz))
+    n_fall = max(1, int(round(config.fall_window_s * config.sample_rate_hz)))
+    stuck_exit = config.stuck_exit and mode == "straight"
     region = _Region(heightmap, config)
     z_ceiling = float(grid.heights_m.max()) + 3.0
     rows: list[tuple] = []
-    reason, detail = "timeout", "max_duration_s elapsed" if mode == "straight" else "turn window elapsed"
+    turning = mode in ("turn_ccw", "turn_cw")
+    reason, detail = "timeout", "turn window elapsed" if turning else "max_duration_s elapsed"
     for k in range(n_max + 1):
         if k:
             sim.step(steps)
@@ -441,15 +540,25 @@ def simulate_run(heightmap: Heightmap, start_pose, config: RunConfig | None = No
             reason = "flipped"
             detail = f"roll {math.degrees(roll):.0f} deg, pitch {math.degrees(pitch):.0f} deg"
             break
+        drop = rows[max(k - n_fall, 0)][3] - z
+        if drop > config.fall_drop_m:
+            reason, detail = "fell", f"dropped {drop:.2f} m in {config.fall_window_s} s"
+            break
         why = region.why_outside(x, y)
         if why:
             reason, detail = "edge", why
             break
-        if mode == "straight" and k >= n_stuck:
+        if stuck_exit and k >= n_stuck:
             x_old, y_old = rows[k - n_stuck][1:3]
             if math.hypot(x - x_old, y - y_old) < config.stuck_distance_m:
                 reason, detail = "stuck", f"moved < {config.stuck_distance_m} m in {config.stuck_time_s} s"
                 break
+        if mode == "follow" and k < n_max:
+            command = controller(np.asarray(row, dtype=np.float64))
+            if command is None:
+                reason, detail = "done", "the controller ended the run"
+                break
+            sim.drive(robot, float(command[0]), float(command[1]))
 
     poses = pd.DataFrame(np.asarray(rows, dtype=np.float64), columns=list(POSE_COLUMNS))
     return RunResult(

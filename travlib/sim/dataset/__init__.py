@@ -40,9 +40,18 @@ Workers
 
 Samples
     Every pose of a kept run is a candidate; it becomes a sample when it has a label
-    (not in the last ``T`` of its run, see :mod:`travlib.sim.labels`) and its patch is
-    valid (all pixels on known terrain, see :mod:`travlib.patches`). Excluded runs
-    (flipped, fell through, blew up) give no sample; they are counted per reason.
+    (not in the last ``T`` of its run, unless the run ended in a flip or a fall: see
+    :mod:`travlib.sim.labels`) and its patch is valid (all pixels on known terrain, see
+    :mod:`travlib.patches`). Runs that flipped or fell are outcomes and are kept; only
+    physics failures (fell through the terrain, blew up) are excluded, counted per reason.
+    ``samples.parquet`` has a ``stop_site`` column: a dataset-wide id of the place where
+    the robot was stopped for every negative sample (-1 for positive ones), so that the
+    repeated copies of one stopped pose can be counted (``counts["stop_sites"]``).
+
+Views
+    ``target_samples`` is the size of the class-balanced view
+    (:meth:`Dataset.balanced_indices`, a seeded subsample of the majority class, 50/50);
+    :meth:`Dataset.indices` gives either view.
 
 Patches are stored as float16: 450k samples x 3600 pixels take 3.2 GB instead of
 6.5 GB, and heights relative to the robot (below a few metres) keep a precision

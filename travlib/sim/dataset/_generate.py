@@ -92,15 +92,16 @@ def generate_dataset(spec: DatasetSpec, out_dir, workers: int | None = None, sch
         """Runs 0..K-1 make the dataset, once known (None: not yet)."""
         if spec.n_runs is not None:
             return spec.n_runs if all(i in done for i in range(spec.n_runs)) else None
-        total = 0
+        pos = neg = 0
         for i in range(spec.run_limit):
             if i not in done:
                 return None
-            total += int(labels[i]["keep"].sum())
-            if total >= spec.target_samples:
+            pos, neg = pos + _positives(labels[i]), neg + _negatives(labels[i])
+            if 2 * min(pos, neg) >= spec.target_samples:
                 return i + 1
-        raise TravlibError(f"dataset {spec.name!r}: {spec.run_limit} runs gave only {total} of the "
-                           f"{spec.target_samples} samples wanted; raise max_runs or lower the target")
+        raise TravlibError(f"dataset {spec.name!r}: {spec.run_limit} runs gave a balanced view of only "
+                           f"{2 * min(pos, neg)} of the {spec.target_samples} samples wanted "
+                           f"({pos} positive, {neg} negative); raise max_runs or lower the target")
 
     bar = _progress_bar(spec, progress)
     _advance(bar, spec, done, labels)
@@ -116,11 +117,25 @@ def generate_dataset(spec: DatasetSpec, out_dir, workers: int | None = None, sch
     return _finish(spec, folder, terrains, by_name, done, labels, k, recording, time.perf_counter() - t_start)
 
 
+def _positives(lb: dict) -> int:
+    return int((lb["keep"] & lb["label"]).sum())
+
+
+def _negatives(lb: dict) -> int:
+    return int((lb["keep"] & ~lb["label"]).sum())
+
+
+def _balanced(labels: dict) -> int:
+    """Size of the balanced view of the labelled runs ``labels``."""
+    pos = sum(_positives(lb) for lb in labels.values())
+    return 2 * min(pos, sum(_negatives(lb) for lb in labels.values()))
+
+
 def _progress_bar(spec: DatasetSpec, progress: bool):
     from tqdm import tqdm
 
     total = spec.n_runs if spec.n_runs is not None else spec.target_samples
-    unit = "run" if spec.n_runs is not None else "sample"
+    unit = "run" if spec.n_runs is not None else "balanced sample"
     return tqdm(total=total, unit=unit, desc=f"simulate {spec.name}", file=sys.stderr,
                 disable=(None if progress else True), dynamic_ncols=True)
 
@@ -129,7 +144,7 @@ def _advance(bar, spec: DatasetSpec, done: dict, labels: dict) -> None:
     if spec.n_runs is not None:
         value = sum(1 for i in done if i < spec.n_runs)
     else:
-        value = min(spec.target_samples, sum(int(lb["keep"].sum()) for lb in labels.values()))
+        value = min(spec.target_samples, _balanced(labels))
     bar.n = value
     bar.refresh()
 
@@ -147,11 +162,13 @@ def _simulate_missing(spec, folder, terrains, done, labels, by_name, workers, sc
     in_flight: dict = {}  # future -> run ids
 
     def planned_enough() -> bool:
+        """Whether runs 0..next_id-1 should reach the target: the measured balanced view of the runs
+        done, plus each planned run's expected share (the mean per run so far, or a guess)."""
         if spec.n_runs is not None:
             return next_id >= limit
-        measured = [int(lb["keep"].sum()) for lb in labels.values()]
-        per_run = max(1.0, float(np.mean(measured))) if measured else 300.0  # ~20 s x 20 Hz, less T
-        have = sum(int(labels[i]["keep"].sum()) if i in labels else per_run for i in range(next_id))
+        per_run = max(1.0, _balanced(labels) / len(labels)) if labels else 150.0
+        have = _balanced({i: labels[i] for i in range(next_id) if i in labels})
+        have += per_run * sum(1 for i in range(next_id) if i not in labels)
         return next_id >= limit or have >= spec.target_samples
 
     def next_task() -> list[int]:

@@ -16,7 +16,7 @@ import numpy as np
 
 from ...heightmap import Heightmap
 from ...patches import extract_patches
-from ..labels import traversability_labels, turnability_labels
+from ..labels import stop_sites, traversability_labels, turnability_labels
 from ._spec import DatasetSpec
 
 # ================================================================ simulation
@@ -75,14 +75,24 @@ def simulate_runs(spec: DatasetSpec, run_ids, terrains: list[Heightmap]) -> list
 
 # ================================================================= labelling
 def label_run(result: dict, terrain: Heightmap, spec: DatasetSpec) -> dict:
-    """Labelled samples of one run: label, valid patch, and the kept rows of its poses."""
+    """Labelled samples of one run: label, valid patch, the kept rows of its poses and the
+    run-local stop site of each kept negative sample (-1 elsewhere).
+
+    Runs that ended in a flip or a fall are labelled (their last ``T`` non-traversable, see
+    :mod:`travlib.sim.labels`); only physics failures (``excluded``) give no sample.
+    """
+    from ..run import FAILURE_REASONS
+
     poses = result["poses"]
     n = len(poses)
+    no_site = np.full(n, -1, dtype=np.int64)
     if result["excluded"] or n == 0:
         no = np.zeros(n, dtype=bool)
-        return {"keep": no, "value": np.full(n, np.nan), "label": no, "labelled": no, "valid": no}
+        return {"keep": no, "value": np.full(n, np.nan), "label": no, "labelled": no, "valid": no,
+                "site": no_site}
     if spec.mode == "straight":
-        value, label = traversability_labels(poses, spec.labels)
+        value, label = traversability_labels(poses, spec.labels,
+                                             failed=result["end_reason"] in FAILURE_REASONS)
     else:
         value, label = turnability_labels(poses, result["mode"], spec.run)
     labelled = ~np.isnan(value)
@@ -92,7 +102,12 @@ def label_run(result: dict, terrain: Heightmap, spec: DatasetSpec) -> dict:
         p = poses.iloc[idx]
         valid[idx] = extract_patches(terrain, p["x_m"].to_numpy(), p["y_m"].to_numpy(),
                                      p["yaw_rad"].to_numpy(), spec.patch)[1]
-    return {"keep": labelled & valid, "value": value, "label": label, "labelled": labelled, "valid": valid}
+    keep = labelled & valid
+    kept = np.nonzero(keep)[0]
+    site = no_site
+    site[kept] = stop_sites(poses["x_m"].to_numpy()[kept], poses["y_m"].to_numpy()[kept], ~label[kept],
+                            spec.labels.stop_site_radius_m)
+    return {"keep": keep, "value": value, "label": label, "labelled": labelled, "valid": valid, "site": site}
 
 
 # ================================================================== workers

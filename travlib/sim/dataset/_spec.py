@@ -52,7 +52,9 @@ class DatasetSpec:
     n_runs : int, optional
         Number of runs; exactly one of ``n_runs`` and ``target_samples`` is given.
     target_samples : int, optional
-        Keep simulating (in run order) until this many samples are reached.
+        Keep simulating (in run order) until the class-balanced view
+        (:meth:`~travlib.sim.dataset.Dataset.balanced_indices`: twice the minority class) has
+        this many samples; the natural view has more.
     seed : int
         Seed of the runs: run ``i`` uses ``numpy.random.default_rng([seed, i])``.
     mode : {"straight", "turn"}
@@ -69,7 +71,8 @@ class DatasetSpec:
     resolution_m, height_range_m : float, optional
         Scale of PNG / .npy sources [m/px, m].
     max_runs : int, optional
-        With ``target_samples``: give up after this many runs (default ``10 * target / 100 + 100``).
+        With ``target_samples``: give up after this many runs (default ``target / 10 + 100``: a
+        run gives 300 to 400 samples, a few of them in a map's minority class).
     """
 
     name: str

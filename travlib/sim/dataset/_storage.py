@@ -19,11 +19,11 @@ from ...config import config_hash, to_dict
 from ...errors import TravlibError
 from ...heightmap import Heightmap
 from ...patches import extract_patches
-from ..run import turn_window_s
+from ..run import FAILURE_REASONS, turn_window_s
 from ._spec import DatasetSpec, terrains_digest
 
 #: Version of the folder layout; :func:`load_dataset` refuses another one.
-FORMAT_VERSION = 1
+FORMAT_VERSION = 2
 
 #: The files of a dataset folder (layout in :mod:`travlib.sim.dataset`) and the patches' dtype.
 TRAJECTORIES = "trajectories.parquet"
@@ -133,7 +133,7 @@ def _run_row(i: int, r: dict, lb: dict) -> dict:
             "sim_time_s": r["sim_time_s"], "n_poses": len(r["poses"]),
             "n_labelled": int(lb["labelled"].sum()),
             "n_invalid_patch": int((lb["labelled"] & ~lb["valid"]).sum()), "n_samples": int(keep.sum()),
-            "n_positive": int((keep & lb["label"]).sum())}
+            "n_positive": int((keep & lb["label"]).sum()), "n_stop_sites": int(lb["site"].max() + 1)}
 
 
 def _samples_table(spec: DatasetSpec, rids, done: dict, labels: dict):
@@ -143,10 +143,14 @@ def _samples_table(spec: DatasetSpec, rids, done: dict, labels: dict):
     kind = spec.label_kind
     value_col = "progress_m" if spec.mode == "straight" else "turned_rad"
     cols: dict[str, list] = {c: [] for c in ("run_id", "terrain", "mode", "pose_index", *SAMPLE_POSE_COLUMNS,
-                                             "label", kind, value_col)}
+                                             "label", kind, value_col, "stop_site")}
+    sites = 0                                   # stop sites of the runs before: run-local ids -> dataset ids
     for i in rids:
         r, lb = done[i], labels[i]
         idx = np.nonzero(lb["keep"])[0]
+        local = lb["site"][idx]
+        cols["stop_site"].append(np.where(local >= 0, local + sites, -1))
+        sites += int(local.max() + 1) if len(local) else 0
         cols["run_id"].append(np.full(len(idx), i, dtype=np.int64))
         cols["terrain"].extend([r["terrain"]] * len(idx))
         cols["mode"].extend([r["mode"]] * len(idx))
@@ -157,7 +161,7 @@ def _samples_table(spec: DatasetSpec, rids, done: dict, labels: dict):
         cols[kind].append(lb["label"][idx])
         cols[value_col].append(lb["value"][idx].astype(np.float64))
     types = {"run_id": pa.int64(), "terrain": pa.string(), "mode": pa.string(), "pose_index": pa.int32(),
-             "label": pa.bool_(), kind: pa.bool_()}
+             "label": pa.bool_(), kind: pa.bool_(), "stop_site": pa.int64()}
     arrays = {}
     for c, parts in cols.items():
         data = parts if c in ("terrain", "mode") else (np.concatenate(parts) if parts else [])
@@ -193,6 +197,10 @@ def _counts(run_rows: list[dict], done: dict, n_samples: int, n_poses: int) -> d
             "excluded_by_reason": excluded,
             "end_reasons": reasons, "poses": n_poses, "samples": n_samples, "positives": n_pos,
             "positive_fraction": (n_pos / n_samples) if n_samples else None,
+            "negative_fraction": ((n_samples - n_pos) / n_samples) if n_samples else None,
+            "balanced_samples": 2 * min(n_pos, n_samples - n_pos),
+            "stop_sites": int(sum(row["n_stop_sites"] for row in run_rows)),
+            "failures_by_reason": {k: v for k, v in reasons.items() if k in FAILURE_REASONS},
             "unlabelled_poses": int(sum(row["n_poses"] - row["n_labelled"] for row in kept)),
             "invalid_patches": int(sum(row["n_invalid_patch"] for row in run_rows)),
             "simulated_seconds": float(sum(row["sim_time_s"] for row in run_rows)),
@@ -311,12 +319,16 @@ class Dataset:
         return {t["name"]: load_geotiff(self.folder / t["file"]) for t in self.meta["terrains"]}
 
     def summary(self) -> dict:
-        """One row of figures for tables: label kind, runs, excluded runs, samples, positive
-        fraction, simulated time [min] and simulated seconds per second of run time (per core)."""
+        """One row of figures for tables: label kind, runs, flips and falls, excluded runs (physics
+        failures), samples (natural and balanced view), positive fraction, distinct stop sites,
+        simulated time [min] and simulated seconds per second of run time (per core)."""
         c = self.meta["counts"]
         frac = c["positive_fraction"]
-        return {"label": self.meta["label_kind"], "runs": c["runs"], "excluded runs": c["excluded_runs"],
-                "samples": c["samples"], "positive fraction": None if frac is None else round(frac, 3),
+        fails = c["failures_by_reason"]
+        return {"label": self.meta["label_kind"], "runs": c["runs"], "flipped": fails.get("flipped", 0),
+                "fell": fails.get("fell", 0), "excluded runs": c["excluded_runs"],
+                "samples": c["samples"], "balanced samples": c["balanced_samples"],
+                "positive fraction": None if frac is None else round(frac, 3), "stop sites": c["stop_sites"],
                 "simulated time [min]": round(c["simulated_seconds"] / 60, 1),
                 "x real time per core": round(c["simulated_seconds"] / max(c["run_wall_seconds"], 1e-9), 1)}
 

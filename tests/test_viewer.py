@@ -2,6 +2,7 @@ import functools
 import http.server
 import json
 import threading
+import urllib.error
 import urllib.request
 from types import SimpleNamespace
 
@@ -9,8 +10,10 @@ import pytest
 
 from travlib import TravlibError
 from travlib.viewer import (
+    VIEWER_CSP,
     VIEWER_INFO_PATH,
     _CORSHandler,
+    _ViewerProxy,
     embed,
     find_book_root,
     serve_book,
@@ -125,3 +128,66 @@ def test_book_server_tells_the_viewer_port_and_allows_cross_origin_reads(tmp_pat
 def test_serve_book_needs_a_built_book(tmp_path):
     with pytest.raises(TravlibError, match="no built book"):
         serve_book(tmp_path)
+
+
+VIEWER_PAGE = b"""<html><head><link rel="preconnect" href="https://fonts.googleapis.com" />
+<link
+  href="https://fonts.googleapis.com/css2?family=Inter"
+  rel="stylesheet"
+/><link rel="icon" href="favicon.ico" /></head><script src="re_viewer.js"></script></html>"""
+
+
+class _FakeViewer(http.server.BaseHTTPRequestHandler):
+    """Stands in for `rerun --serve-web`: a page with a web-font link, a binary, a 404."""
+
+    def do_GET(self):
+        if self.path.startswith("/?url="):
+            body, ctype = VIEWER_PAGE, "text/html; charset=utf-8"
+        elif self.path == "/re_viewer_bg.wasm":
+            body, ctype = bytes(range(256)) * 10, "application/wasm"
+        else:
+            self.send_error(404)
+            return
+        self.send_response(200)
+        self.send_header("Content-Type", ctype)
+        self.send_header("Content-Length", str(len(body)))
+        self.end_headers()
+        self.wfile.write(body)
+
+    def log_message(self, *args):
+        pass
+
+
+def _serve(handler):
+    server = http.server.ThreadingHTTPServer(("127.0.0.1", 0), handler)
+    thread = threading.Thread(target=server.serve_forever, daemon=True)
+    thread.start()
+    return server, thread, f"http://127.0.0.1:{server.server_address[1]}"
+
+
+def test_viewer_relay_keeps_the_browser_on_this_machine():
+    upstream, up_thread, up_url = _serve(_FakeViewer)
+    relay, relay_thread, url = _serve(functools.partial(_ViewerProxy, upstream=up_url))
+    try:
+        headers, body = _get(url + "/?url=http://localhost:8000/_static/rerun/a.rrd")
+        assert headers["Content-Security-Policy"] == VIEWER_CSP and "default-src 'self'" in VIEWER_CSP
+        assert "connect-src 'self'" in VIEWER_CSP and "https:" not in VIEWER_CSP
+        assert b"fonts.googleapis.com" not in body
+        assert b'href="favicon.ico"' in body and b'src="re_viewer.js"' in body
+        headers, body = _get(url + "/re_viewer_bg.wasm")
+        assert body == bytes(range(256)) * 10 and headers["Content-Type"] == "application/wasm"
+        with pytest.raises(urllib.error.HTTPError) as err:
+            _get(url + "/missing")
+        err.value.close()
+        assert err.value.code == 404
+    finally:
+        for server, thread in ((relay, relay_thread), (upstream, up_thread)):
+            server.shutdown()
+            server.server_close()
+            thread.join()
+
+
+def test_serve_book_needs_two_ports(tmp_path):
+    (tmp_path / "index.html").write_text("<p>book</p>")
+    with pytest.raises(TravlibError, match="two ports"):
+        serve_book(tmp_path, port=8123, viewer_port=8123)

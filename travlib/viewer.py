@@ -13,7 +13,9 @@ small inline script. A static build cannot carry a live viewer, so ``travlib ser
 starts both halves on this machine, with no internet:
 
 * the web viewer bundled in the ``rerun`` executable of ``rerun-sdk``
-  (``rerun --serve-web``), on ``--viewer-port`` (default 9090);
+  (``rerun --serve-web`` on a free local port), relayed on ``--viewer-port`` (default 9090)
+  with a Content-Security-Policy that keeps the browser on this machine (the viewer would
+  otherwise fetch web fonts, check GitHub for a new release and send usage analytics);
 * a static file server for ``_build/html`` on ``--port`` (default 8000) that
   allows cross-origin reads, so the viewer can fetch the book's ``.rrd`` files, and that
   tells the pages the viewer's port (``/_travlib/viewer.json``).
@@ -35,9 +37,14 @@ import os
 import re
 import shutil
 import signal
+import socket
 import subprocess
 import sys
 import tempfile
+import threading
+import time
+import urllib.error
+import urllib.request
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -228,49 +235,122 @@ class _CORSHandler(http.server.SimpleHTTPRequestHandler):
         pass
 
 
+#: Content-Security-Policy of the viewer's pages: the browser loads and connects to this machine
+#: only (the web viewer would fetch web fonts, check GitHub for updates and send usage analytics).
+VIEWER_CSP = ("default-src 'self'; script-src 'self' 'unsafe-inline' 'wasm-unsafe-eval'; "
+              "style-src 'self' 'unsafe-inline'; img-src 'self' data: blob:; font-src 'self' data:; "
+              "worker-src 'self' blob:; connect-src 'self' data: blob: http://localhost:* http://127.0.0.1:* "
+              "ws://localhost:* ws://127.0.0.1:*")
+_EXTERNAL_LINK = re.compile(r"""<link\b[^>]*?\bhref\s*=\s*["']?(https?:)?//[^>]*>""",
+                            re.IGNORECASE | re.DOTALL)
+
+
+class _ViewerProxy(http.server.BaseHTTPRequestHandler):
+    """Relays the web viewer that ``rerun --serve-web`` serves on ``upstream``, with
+    :data:`VIEWER_CSP` and without its pages' links to web fonts."""
+
+    def __init__(self, *args, upstream: str, **kwargs) -> None:
+        self.upstream = upstream
+        super().__init__(*args, **kwargs)
+
+    def do_GET(self) -> None:
+        try:
+            with urllib.request.urlopen(self.upstream + self.path, timeout=60) as r:
+                status, ctype, body = r.status, r.headers.get("Content-Type", ""), r.read()
+        except urllib.error.HTTPError as exc:
+            with exc:
+                status, ctype, body = exc.code, exc.headers.get("Content-Type", ""), exc.read()
+        except OSError as exc:
+            status, ctype, body = 502, "text/plain", f"Rerun web viewer unreachable: {exc}".encode()
+        if ctype.startswith("text/html"):
+            body = _EXTERNAL_LINK.sub("", body.decode("utf-8", errors="replace")).encode()
+        self.send_response(status)
+        self.send_header("Content-Type", ctype or "application/octet-stream")
+        self.send_header("Content-Length", str(len(body)))
+        self.send_header("Content-Security-Policy", VIEWER_CSP)
+        self.end_headers()
+        self.wfile.write(body)
+
+    def log_message(self, format, *args) -> None:  # noqa: A002 - signature of the base class
+        pass
+
+
 def serve_book(html_dir: str | Path = "_build/html", port: int = BOOK_PORT,
                viewer_port: int = VIEWER_PORT) -> int:
     """Serve ``html_dir`` and a Rerun web viewer until interrupted (Ctrl-C)."""
     html_dir = Path(html_dir)
     if not (html_dir / "index.html").exists():
         raise TravlibError(f"no built book in {html_dir} (run `./run book` first)")
+    if port == viewer_port:
+        raise TravlibError(f"the book and the viewer need two ports, got {port} for both")
     rerun_exe = shutil.which("rerun") or str(Path(sys.executable).with_name("rerun"))
     if not Path(rerun_exe).exists():
         raise TravlibError("the `rerun` executable of rerun-sdk was not found")
     env = {**os.environ, "RERUN_TELEMETRY_ENABLED": "false"}
-    # its own process group, so that stopping it also stops the binary the `rerun` script starts;
-    # `--port auto`: the viewer's gRPC port (unused here) must not clash with another viewer
+    # rerun serves its web viewer on a free local port, relayed on `viewer_port` by _ViewerProxy;
+    # its gRPC port (unused here) is free too (`--port auto` would take 9876, maybe `viewer_port`);
+    # its own process group, so that stopping it also stops the binary the `rerun` script starts
+    upstream_port = _free_port(avoid={port, viewer_port})
+    grpc_port = _free_port(avoid={port, viewer_port, upstream_port})
     log = tempfile.TemporaryFile()
-    cmd = [rerun_exe, "--serve-web", "--web-viewer-port", str(viewer_port), "--port", "auto"]
+    cmd = [rerun_exe, "--serve-web", "--web-viewer-port", str(upstream_port), "--port", str(grpc_port)]
     viewer = subprocess.Popen(cmd, env=env, stdout=subprocess.DEVNULL, stderr=log, start_new_session=True)
-    try:
-        viewer.wait(timeout=2.0)
-    except subprocess.TimeoutExpired:
-        pass  # still running: good
-    else:
+    if not _wait_for_port(upstream_port, viewer, timeout_s=20.0):
+        _stop_group(viewer)
         log.seek(0)
         last = log.read().decode(errors="replace").strip().splitlines()[-1:] or ["no message"]
-        raise TravlibError(f"the Rerun web viewer did not start on port {viewer_port}: {last[0]}")
-    handler = functools.partial(_CORSHandler, directory=str(html_dir), viewer_port=viewer_port)
-    try:
-        server = http.server.ThreadingHTTPServer(("127.0.0.1", port), handler)
-    except OSError as exc:
-        _stop_group(viewer)
-        raise TravlibError(f"cannot serve the book on port {port}: {exc.strerror}") from None
+        raise TravlibError(f"the Rerun web viewer did not start: {last[0]}")
+    handlers = {port: functools.partial(_CORSHandler, directory=str(html_dir), viewer_port=viewer_port),
+                viewer_port: functools.partial(_ViewerProxy, upstream=f"http://127.0.0.1:{upstream_port}")}
+    servers = []
+    for p, handler in handlers.items():
+        try:
+            servers.append(http.server.ThreadingHTTPServer(("127.0.0.1", p), handler))
+        except OSError as exc:
+            for server in servers:
+                server.server_close()
+            _stop_group(viewer)
+            raise TravlibError(f"cannot serve on port {p}: {exc.strerror}") from None
+    book_server, viewer_server = servers
     print(f"book:   http://localhost:{port}/\nviewer: http://localhost:{viewer_port}/  (Ctrl-C stops both)")
 
     def _stop(signum, frame):
         raise KeyboardInterrupt
 
     signal.signal(signal.SIGTERM, _stop)
+    relay = threading.Thread(target=viewer_server.serve_forever, daemon=True)
+    relay.start()
     try:
-        server.serve_forever()
+        book_server.serve_forever()
     except KeyboardInterrupt:
         pass
     finally:
-        server.server_close()
+        viewer_server.shutdown()
+        for server in servers:
+            server.server_close()
         _stop_group(viewer)
     return 0
+
+
+def _wait_for_port(port: int, proc: subprocess.Popen, timeout_s: float) -> bool:
+    """Wait until something listens on ``127.0.0.1:port``; False if ``proc`` exits first or time runs out."""
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline and proc.poll() is None:
+        with contextlib.suppress(OSError), socket.create_connection(("127.0.0.1", port), timeout=0.5):
+            return True
+        time.sleep(0.1)
+    return False
+
+
+def _free_port(avoid: set[int]) -> int:
+    """A TCP port free on this machine right now, not in ``avoid``."""
+    for _ in range(20):
+        with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as sock:
+            sock.bind(("127.0.0.1", 0))
+            port = sock.getsockname()[1]
+        if port not in avoid:
+            return port
+    raise TravlibError("no free TCP port for the Rerun web viewer")
 
 
 def _stop_group(proc: subprocess.Popen) -> None:

@@ -1,7 +1,108 @@
-"""Command line of :mod:`travlib.plan` (commands added as the stage lands)."""
+"""The ``travlib plan`` command: paths on a traversability map.
+
+::
+
+    travlib plan MAP.npz --start X,Y,YAW --goal X,Y [--pareto] [--reach FILE.png]
+                 --out FILE.json [--png FILE] [--json]
+
+``MAP.npz`` is a ``travlib map`` file; ``YAW`` is in radians (as the map's ``yaw_rad``,
+counter-clockwise from ``+x``). The output file holds ``{"start": [x, y, yaw],
+"goal": [x, y], "paths": [{"length_m", "probability", "poses": [[x, y, yaw], ...],
+...}, ...]}``: without ``--pareto`` the most probable and the shortest path (in
+that order), with it the whole Pareto front sorted by length. An unreachable goal
+gives paths of probability 0 (``length_m`` null, no poses). ``--reach`` draws the
+reachability map from the start, ``--png`` the paths on the map. ``--json`` prints
+one line: ``paths, lengths_m, probabilities, nodes, seconds, out``.
+"""
 
 from __future__ import annotations
 
+import argparse
+import json
+import math
+import sys
+import time
+
+from ..errors import TravlibError
+
+
+def _floats(text: str, n: int, what: str) -> tuple[float, ...]:
+    try:
+        values = tuple(float(v) for v in text.split(","))
+    except ValueError:
+        values = ()
+    if len(values) != n or not all(math.isfinite(v) for v in values):
+        raise TravlibError(f"{what} must be {n} comma-separated numbers, got {text!r}")
+    return values
+
+
+def _save_figure(fig, path) -> None:
+    from ..cache import atomic_path
+
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, format="png", dpi=110, bbox_inches="tight")
+
+
+def _cmd_plan(args: argparse.Namespace) -> int:
+    from ..cache import atomic_write
+    from . import PlanningGraph, load_planning_map, plan, reachability
+
+    start = _floats(args.start, 3, "--start X,Y,YAW")
+    goal = _floats(args.goal, 2, "--goal X,Y")
+    t0 = time.perf_counter()
+    tmap = load_planning_map(args.map)
+    graph = PlanningGraph.from_map(tmap)
+    result = plan(graph, start, goal, pareto=args.pareto)
+    reach = reachability(graph, graph.start_node(*start)) if args.reach else None
+    seconds = time.perf_counter() - t0
+    if args.png or args.reach:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+
+        from . import plot_paths, plot_reachability
+    if args.png:
+        fig, ax = plt.subplots(figsize=(8, 7))
+        plot_paths(tmap, result.paths, ax=ax, start=start, goal=goal)
+        ax.set_title(f"{len(result.paths)} path(s)")
+        _save_figure(fig, args.png)
+        plt.close(fig)
+    if args.reach:
+        fig, ax = plt.subplots(figsize=(8, 7))
+        plot_reachability(graph, reach, ax=ax, start=start)
+        _save_figure(fig, args.reach)
+        plt.close(fig)
+    with atomic_write(args.out, "w") as fh:       # compact: a front may hold thousands of poses
+        json.dump(result.to_dict(), fh, separators=(",", ":"))
+    summary = {"paths": len(result.paths), "lengths_m": [p.to_dict()["length_m"] for p in result.paths],
+               "probabilities": [p.probability for p in result.paths], "complete": result.complete,
+               "nodes": graph.n_existing, "seconds": round(seconds, 3), "out": str(args.out)}
+    if args.json:
+        print(json.dumps(summary))
+    else:
+        for p in result.paths:
+            length = "-" if not p.reachable else f"{p.length_m:.2f} m"
+            print(f"{p.kind:14s} {length:>10s}  p = {p.probability:.4g}")
+        print(f"wrote {args.out} ({len(result.paths)} paths, {graph.n_existing} nodes, {seconds:.2f} s)",
+              file=sys.stderr)
+    return 0
+
 
 def register(subparsers) -> None:
-    """Add this stage's commands (none yet)."""
+    """Add the ``plan`` command."""
+    p = subparsers.add_parser(
+        "plan", help="plan paths on a traversability map (most probable, shortest, Pareto front)",
+        description="Plan on the pose graph of a traversability map (18 cm grid, 8 headings): the most "
+                    "probable and the shortest path from a start pose to a goal position, or the whole "
+                    "Pareto front of length vs probability (--pareto).")
+    p.add_argument("map", metavar="MAP.npz", help="a traversability map written by `travlib map`")
+    p.add_argument("--start", required=True, metavar="X,Y,YAW", help="start pose [m, m, rad]")
+    p.add_argument("--goal", required=True, metavar="X,Y", help="goal position [m, m] (any heading)")
+    p.add_argument("--pareto", action="store_true", help="the whole Pareto front, sorted by length")
+    p.add_argument("--reach", metavar="FILE.png", default=None,
+                   help="draw the reachability map from the start")
+    p.add_argument("--out", required=True, metavar="FILE.json", help="the paths")
+    p.add_argument("--png", metavar="FILE", default=None, help="draw the paths on the map")
+    p.add_argument("--json", action="store_true", help="print one line of JSON")
+    p.set_defaults(func=_cmd_plan)

@@ -1,0 +1,150 @@
+"""The planner's input: a traversability map file, and a geometric stand-in for tests and benchmarks.
+
+:func:`read_map` reads the ``.npz`` of :meth:`travlib.mapping.TraversabilityMap.save`
+(keys ``prob (K, R, C)``, ``yaw_rad (K,)``, ``x_m (C,)``, ``y_m (R,)``,
+``turn_prob (R, C)``, ``cards``) and checks what the planner needs; a file that
+is not such a map is a :class:`~travlib.errors.TravlibError`.
+
+:func:`slope_proxy_map` builds a map of the same shape from a heightmap's
+geometry alone (directional slope and roughness through logistic curves). It
+is *not* a classifier: it stands in for the learned maps where those are not
+available (timing benchmarks, examples), and says so in its ``cards``.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import zipfile
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import TravlibError
+from ..heightmap import Heightmap
+
+#: Keys of a traversability map file the planner reads.
+MAP_KEYS = ("prob", "yaw_rad", "x_m", "y_m", "turn_prob")
+
+
+@dataclass(frozen=True, eq=False)
+class PlanMap:
+    """The arrays of a traversability map (those of :class:`travlib.mapping.TraversabilityMap`)."""
+
+    prob: np.ndarray        # (K, R, C) P(traversable at heading yaw_rad[k]); NaN unknown
+    yaw_rad: np.ndarray     # (K,) 2 pi k / K
+    x_m: np.ndarray         # (C,) cell-centre x [m]
+    y_m: np.ndarray         # (R,) cell-centre y [m]
+    turn_prob: np.ndarray   # (R, C) P(turn in place by 45 deg); NaN unknown
+    cards: dict = field(default_factory=dict)
+    name: str = ""
+
+    def min_prob(self) -> np.ndarray:
+        """(R, C) minimum over headings (NaN where every heading is unknown)."""
+        return _nanmin0(self.prob)
+
+    @property
+    def extent_m(self) -> tuple[float, float, float, float]:
+        dx = float(self.x_m[1] - self.x_m[0])
+        dy = float(self.y_m[1] - self.y_m[0])
+        return (float(self.x_m[0]) - dx / 2, float(self.x_m[-1]) + dx / 2,
+                float(self.y_m[0]) - dy / 2, float(self.y_m[-1]) + dy / 2)
+
+
+def _nanmin0(a: np.ndarray) -> np.ndarray:
+    known = np.isfinite(a).any(axis=0)
+    out = np.where(np.isfinite(a), a, np.inf).min(axis=0)
+    return np.where(known, out, np.nan).astype(np.float32)
+
+
+def read_map(path: str | Path) -> PlanMap:
+    """Read and check a traversability map ``.npz``.
+
+    Raises
+    ------
+    TravlibError
+        Missing file, not an npz, missing keys or inconsistent shapes.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise TravlibError(f"no such traversability map file: {path}")
+    try:
+        with np.load(path, allow_pickle=False) as z:
+            missing = [k for k in MAP_KEYS if k not in z.files]
+            if missing:
+                raise TravlibError(f"{path} is not a traversability map (missing {', '.join(missing)})")
+            arrays = {k: np.asarray(z[k]) for k in MAP_KEYS}
+            cards = {}
+            if "cards" in z.files:
+                try:
+                    cards = json.loads(str(z["cards"]))
+                except (ValueError, TypeError):
+                    cards = {}
+    except (OSError, ValueError, zipfile.BadZipFile, EOFError) as exc:
+        raise TravlibError(f"{path} is not a traversability map (.npz): {exc}") from None
+    prob, turn = arrays["prob"], arrays["turn_prob"]
+    if prob.ndim != 3 or turn.shape != prob.shape[1:] or arrays["yaw_rad"].shape != prob.shape[:1] \
+            or arrays["x_m"].shape != prob.shape[2:] or arrays["y_m"].shape != prob.shape[1:2]:
+        raise TravlibError(f"{path}: inconsistent map arrays (prob {prob.shape}, turn_prob {turn.shape}, "
+                           f"yaw_rad {arrays['yaw_rad'].shape}, x_m {arrays['x_m'].shape}, "
+                           f"y_m {arrays['y_m'].shape})")
+    if min(prob.shape[1:]) < 2:
+        raise TravlibError(f"{path}: a map needs at least 2 x 2 cells, has {prob.shape[1:]}")
+    return PlanMap(**arrays, cards=cards, name=path.stem)
+
+
+def load_map(path: str | Path):
+    """A traversability map file: :func:`travlib.mapping.load_traversability_map` when the
+    mapping stage provides it, else :func:`read_map` (same file format)."""
+    try:
+        from ..mapping import load_traversability_map
+    except ImportError:
+        return read_map(path)
+    return load_traversability_map(path)
+
+
+# ------------------------------------------------------------------ geometric proxy
+def _logistic(x: np.ndarray) -> np.ndarray:
+    return 1.0 / (1.0 + np.exp(-np.clip(x, -50, 50)))
+
+
+def slope_proxy_map(heightmap: Heightmap, orientations: int = 32, stride_m: float = 0.1,
+                    max_climb: float = 0.35, max_roughness_m: float = 0.03,
+                    margin_m: float = 0.85) -> PlanMap:
+    """A geometric stand-in for a learned traversability map (module docstring).
+
+    ``P(move along yaw)`` is a logistic of the uphill slope along ``yaw`` (rise over run,
+    averaged over about 0.6 m; 50 % at ``max_climb``) times a logistic of the
+    roughness (standard deviation of the heights around a 0.3 m smoothing; 50 % at
+    ``max_roughness_m``); ``P(turn)`` uses the slope's magnitude and the roughness.
+    Cells within ``margin_m`` of the border or of an unknown cell are NaN.
+    """
+    from scipy import ndimage
+
+    res = heightmap.resolution_m
+    z = heightmap.heights_m.astype(np.float64)
+    known = np.isfinite(z)
+    zf = np.where(known, z, np.nanmean(z))
+    smooth = ndimage.gaussian_filter(zf, 0.3 / res)
+    gy, gx = np.gradient(smooth, res)
+    resid = zf - ndimage.gaussian_filter(zf, 0.15 / res)
+    rough = np.sqrt(np.maximum(ndimage.uniform_filter(resid**2, int(round(0.4 / res)) | 1), 0.0))
+    step = max(1, int(round(stride_m / res)))
+    rows = np.arange(step // 2, z.shape[0], step)
+    cols = np.arange(step // 2, z.shape[1], step)
+    gx, gy, rough = (a[np.ix_(rows, cols)] for a in (gx, gy, rough))
+    m = int(math.ceil(margin_m / res))
+    bad = ndimage.binary_dilation(~known, iterations=m) if not known.all() else np.zeros_like(known)
+    bad = np.pad(bad[m:-m, m:-m], m, constant_values=True)[np.ix_(rows, cols)]
+    yaw = 2 * np.pi * np.arange(orientations) / orientations
+    climb = np.cos(yaw)[:, None, None] * gx + np.sin(yaw)[:, None, None] * gy
+    p_rough = _logistic((max_roughness_m - rough) / (0.15 * max_roughness_m))
+    prob = _logistic((max_climb - climb) / (0.15 * max_climb)) * p_rough
+    turn = _logistic((0.6 * max_climb - np.hypot(gx, gy)) / (0.15 * max_climb)) * p_rough
+    prob[:, bad] = np.nan
+    turn[bad] = np.nan
+    cards = {"model": {"kind": "slope-proxy", "max_climb": max_climb, "max_roughness_m": max_roughness_m},
+             "turn_model": {"kind": "slope-proxy"}}
+    return PlanMap(prob.astype(np.float32), yaw, (cols + 0.5) * res, (rows + 0.5) * res,
+                   turn.astype(np.float32), cards, name=f"{heightmap.name}-proxy")

@@ -41,6 +41,10 @@ class Profile:
         Turn-in-place runs per dataset.
     workers : int
         Default number of local worker processes.
+    cnn_epochs : int
+        Most epochs of a CNN training run (early stopping may end it sooner).
+    cnn_samples_per_epoch : int or None
+        Samples drawn per CNN epoch (``None``: one pass over the training split).
     """
 
     name: str
@@ -51,6 +55,8 @@ class Profile:
     real_samples: int
     turn_runs: int
     workers: int = 2
+    cnn_epochs: int = 10
+    cnn_samples_per_epoch: int | None = None
 
     def scaled(self, **changes) -> Profile:
         """A copy with some fields overridden."""
@@ -59,11 +65,14 @@ class Profile:
 
 PROFILES: dict[str, Profile] = {
     "smoke": Profile("smoke", training_terrains=4, evaluation_terrains=2, training_samples=1_500,
-                     evaluation_samples=600, real_samples=300, turn_runs=8, workers=1),
+                     evaluation_samples=600, real_samples=300, turn_runs=8, workers=1,
+                     cnn_epochs=3),
     "default": Profile("default", training_terrains=30, evaluation_terrains=10, training_samples=60_000,
-                       evaluation_samples=20_000, real_samples=5_000, turn_runs=300),
+                       evaluation_samples=20_000, real_samples=5_000, turn_runs=300,
+                       cnn_epochs=8),
     "paper": Profile("paper", training_terrains=30, evaluation_terrains=10, training_samples=450_000,
-                     evaluation_samples=150_000, real_samples=100_000, turn_runs=3_000),
+                     evaluation_samples=150_000, real_samples=100_000, turn_runs=3_000,
+                     cnn_epochs=20, cnn_samples_per_epoch=150_000),
 }
 
 

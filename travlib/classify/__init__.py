@@ -1,8 +1,70 @@
 """Traversability and turnability classifiers (paper, Sec. III-C): models, training, evaluation.
 
-Public API (growing): :class:`TraversabilityNet`, the paper's CNN.
+Public API
+----------
+Models (one interface, chosen by name in :data:`MODEL_KINDS`)
+    ``cnn`` (:class:`CNNModel`, the paper's CNN :class:`TraversabilityNet`), ``turn-cnn``
+    (the same on turn-in-place data), ``hog-rf`` (HOG + random forest, the paper's FB),
+    ``geometric`` (slope, step, roughness + logistic regression), ``baseline`` (majority
+    class). :func:`make_model`, :func:`train_model`, ``model.fit(split)``,
+    ``model.predict_proba(patches)``, :func:`save_model` / ``model.save``,
+    :func:`load_model`, :func:`shipped_model`; :class:`ModelError` for bad files and
+    mismatches.
+Data
+    :class:`SplitConfig`, :func:`make_split` (balance, validation held out by terrain or
+    run), :func:`resolve_dataset`.
+Evaluation
+    :func:`evaluate` (ACC, AUC with bootstrap intervals over runs, ECE, per dataset),
+    :data:`PAPER_TABLE_I`, :data:`PAPER_TURNABILITY`, :func:`bars_test`; the metrics of
+    :mod:`travlib.classify._metrics` (:func:`score`, :func:`expected_calibration_error`,
+    :func:`reliability_curve`, :func:`fit_temperature`).
+Features
+    :func:`hog_features` / :class:`HogConfig`, :func:`geometric_features` /
+    :data:`GEOMETRIC_FEATURES`.
 """
 
+from ._base import (
+    MODEL_KINDS,
+    SHIPPED_FILES,
+    Model,
+    ModelError,
+    load_model,
+    make_model,
+    model_class,
+    save_model,
+    shipped_model,
+    shipped_model_path,
+)
+from ._classic import (
+    BaselineConfig,
+    BaselineModel,
+    GeometricConfig,
+    GeometricModel,
+    HogForestConfig,
+    HogForestModel,
+)
+from ._cnn import CNNConfig, CNNModel, TurnCNNConfig, TurnCNNModel
+from ._data import SplitConfig, TrainingSplit, make_split, resolve_dataset
+from ._evaluate import (
+    PAPER_TABLE_I,
+    PAPER_TURNABILITY,
+    TABLE_I_DATASETS,
+    evaluate,
+    evaluation_table,
+    predict_dataset,
+    table_i,
+)
+from ._features import GEOMETRIC_FEATURES, GeometryConfig, HogConfig, geometric_features, hog_features
+from ._metrics import bootstrap_ci, expected_calibration_error, fit_temperature, reliability_curve, score
 from ._net import TraversabilityNet
+from ._train import train_model, training_config
 
-__all__ = ["TraversabilityNet"]
+__all__ = ["BaselineConfig", "BaselineModel", "CNNConfig", "CNNModel", "GEOMETRIC_FEATURES",
+           "GeometricConfig", "GeometricModel", "GeometryConfig", "HogConfig", "HogForestConfig",
+           "HogForestModel", "MODEL_KINDS", "Model", "ModelError", "PAPER_TABLE_I", "PAPER_TURNABILITY",
+           "SHIPPED_FILES", "SplitConfig", "TABLE_I_DATASETS", "TrainingSplit", "TraversabilityNet",
+           "TurnCNNConfig", "TurnCNNModel", "bootstrap_ci", "evaluate", "evaluation_table",
+           "expected_calibration_error", "fit_temperature", "geometric_features", "hog_features",
+           "load_model", "make_model", "make_split", "model_class", "predict_dataset", "reliability_curve",
+           "resolve_dataset", "save_model", "score", "shipped_model", "shipped_model_path", "table_i",
+           "train_model", "training_config"]

@@ -1,0 +1,332 @@
+"""The classifier interface, the registry of kinds, model files and the shipped models.
+
+Every classifier is a :class:`Model`: it is built from a frozen config of its kind,
+trained with :meth:`Model.fit` on a :class:`~travlib.classify._data.TrainingSplit`,
+and answers :meth:`Model.predict_proba` (``(N, 60, 60)`` patches in, ``(N,)`` float64
+P(positive class) out). Kinds are chosen by name through :data:`MODEL_KINDS`.
+
+Model file
+----------
+One ``.npz`` archive (any file name), read with ``allow_pickle=False``, so loading a
+file runs no code (no pickle, no ``torch.load``)::
+
+    __travlib_model__   the format tag (``FORMAT``, version ``FORMAT_VERSION``)
+    __card__            the model card, JSON text
+    <name>              the kind's arrays (network weights, forest nodes, coefficients)
+
+The card describes the model: ``kind``, ``label_kind``, ``robot``, ``patch`` (size,
+side, pixel [m]), ``config`` (the kind's config, seed included), ``training``
+(datasets with their spec hash, sample counts, class balance, split), ``metrics``,
+``calibration``, ``travlib_version`` and library versions. :func:`load_model` refuses
+a file that is not a model, of another format version, or (when asked) made for
+another robot, patch size or pixel size, with a :class:`ModelError`.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+import zipfile
+from pathlib import Path
+from typing import ClassVar
+
+import numpy as np
+
+from ..cache import atomic_write, library_version
+from ..config import to_dict
+from ..errors import TravlibError
+from ..patches import PatchConfig
+
+#: Format tag and version of model files.
+FORMAT = "travlib-model"
+FORMAT_VERSION = 1
+
+#: The patch of every model so far (60 px, 1.2 m, 0.02 m/px).
+DEFAULT_PATCH = PatchConfig()
+
+#: The label a model predicts (P of the positive class), by dataset mode.
+LABEL_KINDS = ("traversable", "turnable")
+
+
+class ModelError(TravlibError):
+    """A model file is not a model, or a model does not fit the robot, patch or data it is used with."""
+
+
+class Model:
+    """Base class of the classifiers (see the module docstring).
+
+    Attributes
+    ----------
+    kind : str
+        The registry name (``cnn``, ``turn-cnn``, ``hog-rf``, ``geometric``, ``baseline``).
+    config : dataclass
+        The kind's frozen config (seed included).
+    label_kind : str
+        ``"traversable"`` or ``"turnable"``: what P(positive class) means.
+    robot : str
+        The robot the training data was simulated with.
+    patch : PatchConfig
+        The patch the model reads (60 px, 1.2 m, 0.02 m/px).
+    card : dict
+        JSON-able description (module docstring); filled by training.
+    """
+
+    kind: ClassVar[str] = ""
+    config_class: ClassVar[type] = object
+
+    def __init__(self, config=None, *, label_kind: str = "traversable", robot: str = "p3at",
+                 patch: PatchConfig = DEFAULT_PATCH) -> None:
+        self.config = config if config is not None else self.config_class()
+        if not isinstance(self.config, self.config_class):
+            raise ModelError(f"a {self.kind} model needs a {self.config_class.__name__}, "
+                             f"got {type(self.config).__name__}")
+        if label_kind not in LABEL_KINDS:
+            raise ModelError(f"unknown label kind {label_kind!r}; choose {' or '.join(LABEL_KINDS)}")
+        self.label_kind = label_kind
+        self.robot = robot
+        self.patch = patch
+        self.card: dict = {}
+
+    # ------------------------------------------------------------ to implement
+    def fit(self, split, progress: bool = True) -> Model:
+        """Train on ``split`` (a :class:`~travlib.classify._data.TrainingSplit`); returns ``self``."""
+        raise NotImplementedError
+
+    def _predict(self, patches: np.ndarray) -> np.ndarray:
+        """P(positive) of a float32 batch ``(N, m, m)``."""
+        raise NotImplementedError
+
+    def _arrays(self) -> dict[str, np.ndarray]:
+        """The arrays that, with the card, rebuild the fitted model."""
+        raise NotImplementedError
+
+    def _restore(self, arrays: dict[str, np.ndarray]) -> None:
+        """Set the fitted state from :meth:`_arrays`' output."""
+        raise NotImplementedError
+
+    # ----------------------------------------------------------------- public
+    @property
+    def fitted(self) -> bool:
+        return bool(self.card)
+
+    def predict_proba(self, patches, batch_size: int = 4096) -> np.ndarray:
+        """P(positive class), ``(N,)`` float64, of ``(N, m, m)`` patches (any float dtype, e.g. a memmap)."""
+        if not self.fitted:
+            raise ModelError(f"this {self.kind} model is not trained yet")
+        patches = np.asarray(patches) if not isinstance(patches, np.ndarray) else patches
+        m = int(self.patch.size_px)
+        if patches.ndim != 3 or patches.shape[1:] != (m, m):
+            raise ModelError(f"{self.kind} model reads ({m}, {m}) patches, got an array of shape "
+                             f"{patches.shape}")
+        out = np.empty(len(patches), dtype=np.float64)
+        for a in range(0, len(patches), batch_size):
+            batch = np.asarray(patches[a:a + batch_size], dtype=np.float32)
+            if not np.isfinite(batch).all():
+                raise ModelError("patches contain NaN or infinite heights (unknown terrain); drop them first")
+            out[a:a + batch_size] = self._predict(batch)
+        return out
+
+    def check_compatible(self, *, robot: str | None = None, patch: dict | PatchConfig | None = None,
+                         label_kind: str | None = None, what: str = "data") -> None:
+        """Raise :class:`ModelError` unless the model fits a robot, patch geometry and label kind."""
+        if robot is not None and robot != self.robot:
+            raise ModelError(f"{self.kind} model was trained for robot {self.robot!r}, {what} is for "
+                             f"{robot!r}")
+        if patch is not None:
+            p = patch if isinstance(patch, dict) else {"size_px": patch.size_px, "side_m": patch.side_m}
+            if int(p["size_px"]) != int(self.patch.size_px):
+                raise ModelError(f"{self.kind} model reads {self.patch.size_px} px patches, {what} has "
+                                 f"{p['size_px']} px patches")
+            pixel = float(p["side_m"]) / int(p["size_px"])
+            if not np.isclose(pixel, self.patch.pixel_m, rtol=1e-6):
+                raise ModelError(f"{self.kind} model reads patches of {self.patch.pixel_m:g} m/px, "
+                                 f"{what} has {pixel:g} m/px")
+        if label_kind is not None and label_kind != self.label_kind:
+            raise ModelError(f"{self.kind} model predicts {self.label_kind!r}, {what} is labelled "
+                             f"{label_kind!r}")
+
+    def check_dataset(self, ds) -> None:
+        """:meth:`check_compatible` against a :class:`~travlib.sim.dataset.Dataset`'s metadata."""
+        meta = ds.meta
+        self.check_compatible(robot=meta.get("robot"), patch=meta.get("patch"),
+                              label_kind=meta.get("label_kind"), what=f"dataset {meta.get('name')!r}")
+
+    def save(self, path) -> Path:
+        """Write the model file (atomically); returns its path."""
+        if not self.fitted:
+            raise ModelError(f"this {self.kind} model is not trained yet; nothing to save")
+        path = Path(path).expanduser()
+        arrays = {k: np.asarray(v, order="C") for k, v in self._arrays().items()}  # 0-d stays 0-d
+        clash = {"__travlib_model__", "__card__"} & set(arrays)
+        if clash:  # pragma: no cover - a programming error in a kind
+            raise ModelError(f"reserved array names {sorted(clash)}")
+        with atomic_write(path) as fh:
+            np.savez_compressed(fh, __travlib_model__=np.array(f"{FORMAT}/{FORMAT_VERSION}"),
+                                __card__=np.array(json.dumps(self.card, sort_keys=True)), **arrays)
+        return path
+
+    def __repr__(self) -> str:
+        state = "trained" if self.fitted else "untrained"
+        extra = " PROVISIONAL" if self.card.get("provisional") else ""
+        return f"<{type(self).__name__} {self.kind!r} {self.label_kind} {self.robot} {state}{extra}>"
+
+    # ------------------------------------------------------------------ cards
+    def _make_card(self, split, metrics: dict, calibration: dict | None = None, history=None,
+                   wall_s: float | None = None) -> dict:
+        import sklearn
+        import torch
+
+        return {"format": FORMAT, "format_version": FORMAT_VERSION, "kind": self.kind,
+                "label_kind": self.label_kind, "robot": self.robot,
+                "patch": {"size_px": int(self.patch.size_px), "side_m": float(self.patch.side_m),
+                          "pixel_m": float(self.patch.pixel_m)},
+                "config": to_dict(self.config), "seed": getattr(self.config, "seed", None),
+                "training": split.describe(), "metrics": metrics, "calibration": calibration,
+                "history": history, "training_wall_s": None if wall_s is None else round(wall_s, 3),
+                "travlib_version": library_version(),
+                "libraries": {"numpy": np.__version__, "scikit-learn": sklearn.__version__,
+                              "torch": torch.__version__},
+                "created_unix_s": round(time.time(), 3), "provisional": False}
+
+
+# ============================================================== registry
+#: Model kinds by name, filled by :func:`register_kind`.
+MODEL_KINDS: dict[str, type[Model]] = {}
+
+
+def register_kind(cls: type[Model]) -> type[Model]:
+    """Class decorator: add a :class:`Model` subclass to :data:`MODEL_KINDS` under ``cls.kind``."""
+    MODEL_KINDS[cls.kind] = cls
+    return cls
+
+
+def _ensure_kinds() -> None:
+    from . import _classic, _cnn  # noqa: F401  (registers the kinds)
+
+
+def model_class(kind: str) -> type[Model]:
+    """The :class:`Model` subclass registered as ``kind``; a clear error for an unknown one."""
+    _ensure_kinds()
+    try:
+        return MODEL_KINDS[kind]
+    except KeyError:
+        raise ModelError(f"unknown model kind {kind!r}; choose one of {', '.join(MODEL_KINDS)}") from None
+
+
+def make_model(kind: str, config=None, **kwargs) -> Model:
+    """An untrained model of ``kind`` (its default config unless ``config`` is given)."""
+    return model_class(kind)(config, **kwargs)
+
+
+# ============================================================== loading
+def config_from_dict(cls, data: dict):
+    """Rebuild the frozen config ``cls`` from :func:`travlib.config.to_dict` output (nested configs too).
+
+    A nested config is recognised by its field's default value being a dataclass.
+    """
+    import dataclasses
+
+    from ..config import from_plain_dict
+
+    values = {}
+    for f in dataclasses.fields(cls):
+        if f.name not in data:
+            continue
+        v = data[f.name]
+        default = f.default_factory() if f.default_factory is not dataclasses.MISSING else f.default
+        if isinstance(v, dict) and dataclasses.is_dataclass(default):
+            v = config_from_dict(type(default), v)
+        elif isinstance(v, list):
+            v = tuple(v)
+        values[f.name] = v
+    return from_plain_dict(cls, {**{k: v for k, v in data.items() if k != "__type__"}, **values})
+
+
+def _read_archive(path: Path) -> tuple[dict, dict[str, np.ndarray]]:
+    if not path.is_file():
+        raise ModelError(f"no such model file: {path}")
+    if not zipfile.is_zipfile(path):
+        raise ModelError(f"{path} is not a travlib model file (not an .npz archive)")
+    try:
+        with np.load(path, allow_pickle=False) as npz:
+            names = list(npz.files)
+            if "__travlib_model__" not in names or "__card__" not in names:
+                raise ModelError(f"{path} is not a travlib model file (no model header)")
+            tag = str(npz["__travlib_model__"])
+            card = json.loads(str(npz["__card__"]))
+            arrays = {k: npz[k] for k in names if not k.startswith("__")}
+    except ModelError:
+        raise
+    except (OSError, ValueError, EOFError, zipfile.BadZipFile, json.JSONDecodeError, KeyError) as exc:
+        raise ModelError(f"{path} is not a travlib model file ({type(exc).__name__}: {exc})") from None
+    if tag != f"{FORMAT}/{FORMAT_VERSION}":
+        raise ModelError(f"{path} is a model of format {tag!r}; this travlib reads {FORMAT}/{FORMAT_VERSION}")
+    return card, arrays
+
+
+def load_model(path, *, robot: str | None = None, patch: PatchConfig | dict | None = None,
+               label_kind: str | None = None) -> Model:
+    """Load a model file of any kind.
+
+    Parameters
+    ----------
+    path : str or Path
+        A file written by :meth:`Model.save`.
+    robot, patch, label_kind : optional
+        What the caller will use the model for; a mismatch is a :class:`ModelError`.
+
+    Raises
+    ------
+    ModelError
+        The file is missing, is not a travlib model, has another format version, its kind
+        is unknown, or it does not fit ``robot`` / ``patch`` / ``label_kind``.
+    """
+    path = Path(path).expanduser()
+    card, arrays = _read_archive(path)
+    try:
+        cls = model_class(card["kind"])
+        config = config_from_dict(cls.config_class, card["config"])
+        p = card["patch"]
+        model = cls(config, label_kind=card["label_kind"], robot=card["robot"],
+                    patch=PatchConfig(size_px=int(p["size_px"]), side_m=float(p["side_m"])))
+        model._restore(arrays)
+    except ModelError:
+        raise
+    except (KeyError, TypeError, ValueError, RuntimeError, TravlibError) as exc:
+        raise ModelError(f"{path}: a damaged {card.get('kind', '?')} model file ({type(exc).__name__}: "
+                         f"{exc})") from None
+    model.card = card
+    model.check_compatible(robot=robot, patch=patch, label_kind=label_kind, what="the caller")
+    return model
+
+
+def save_model(model: Model, path) -> Path:
+    """Write ``model`` to ``path`` (same as :meth:`Model.save`)."""
+    return model.save(path)
+
+
+# ============================================================== shipped models
+#: Shipped model names: the P3-AT traversability CNN and turnability CNN.
+SHIPPED_FILES = {"cnn": "p3at_cnn.npz", "turn-cnn": "p3at_turn_cnn.npz"}
+
+
+def shipped_model_path(kind: str = "cnn") -> Path:
+    """Where the shipped model ``kind`` lives inside the package (it may be missing)."""
+    from importlib import resources
+
+    if kind not in SHIPPED_FILES:
+        raise ModelError(f"no shipped model of kind {kind!r}; shipped kinds: {', '.join(SHIPPED_FILES)}")
+    return Path(str(resources.files("travlib") / "data" / "models" / SHIPPED_FILES[kind]))
+
+
+def shipped_model(kind: str = "cnn") -> Model:
+    """The shipped Pioneer 3-AT model: ``"cnn"`` (traversability) or ``"turn-cnn"`` (turnability).
+
+    Its card says how it was trained (``model.card["provisional"]`` is ``True`` for a stand-in
+    trained on small data). Raises :class:`ModelError` if none is shipped.
+    """
+    path = shipped_model_path(kind)
+    if not path.is_file():
+        raise ModelError(f"no shipped {kind} model in this installation ({path} is missing); "
+                         "train one with `travlib train` or tools/ship_models.py")
+    return load_model(path)

@@ -1,0 +1,314 @@
+"""The paper's CNN as a travlib model: early stopping, temperature scaling; kinds ``cnn`` and ``turn-cnn``.
+
+Training (:meth:`CNNModel.fit`)
+    Mini-batches of float32 patches gathered from the datasets' float16 memmaps; the
+    categorical cross-entropy of the paper (weighted per class when the split's balance is
+    ``"weights"``); the paper's Adadelta (Keras' defaults of 2017: ``lr = 1.0``,
+    ``rho = 0.95``, ``eps = 1e-7``), or Adam with ``optimizer="adam"``. After each epoch
+    the validation split (whole terrains or runs, see :mod:`travlib.classify._data`) is
+    scored; training stops after ``patience`` epochs without a lower validation loss and
+    keeps the best epoch's weights. A tqdm bar per epoch shows the running loss.
+    ``torch.set_num_threads(threads)`` during training (restored after).
+
+    The paper trained "for 100 epochs"; its public code defines an epoch as 100 batches
+    of 150 random samples (15k samples), so its 50 to 100 epochs are 0.75 to 1.5 million
+    samples seen, a few passes over the 450k training samples.
+
+Calibration
+    The temperature ``T`` minimises the log loss on the validation split (temperature
+    scaling); ``predict_proba(x) == softmax(net(x) / T)[:, 1]``. The card records ``T``
+    and the validation ECE before and after. With the balanced view (default) the
+    probabilities are calibrated for a 50/50 class prior.
+
+Determinism
+    The weights are initialised from ``seed`` (inside :func:`torch.random.fork_rng`, so
+    the global torch RNG is left alone) and batches are drawn from
+    ``numpy.random.default_rng(seed)``: the same data and config give the same model on
+    the same machine and thread count.
+"""
+
+from __future__ import annotations
+
+import copy
+import sys
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ._base import Model, ModelError, register_kind
+from ._data import SplitConfig
+from ._metrics import accuracy, auc, expected_calibration_error, fit_temperature
+from ._net import TraversabilityNet
+
+OPTIMIZERS = ("adadelta", "adam")
+INITS = ("keras", "torch")
+
+
+@dataclass(frozen=True)
+class CNNConfig:
+    """How the CNN is built and trained.
+
+    Attributes
+    ----------
+    offset_invariant : bool
+        Zero-sum first-layer kernels (default; the dense-map engine relies on it). ``False``
+        is exactly the paper's network.
+    optimizer : {"adadelta", "adam"}
+        The paper's Adadelta, or Adam.
+    lr : float, optional
+        Learning rate (default: 1.0 for Adadelta, 1e-3 for Adam).
+    init : {"keras", "torch"}
+        Initial weights: Keras' defaults, as in the paper (Glorot-uniform weights, zero
+        biases), or PyTorch's (Kaiming-uniform).
+    batch_size : int
+    max_epochs : int
+    samples_per_epoch : int, optional
+        Samples drawn per epoch (default: one pass over the training split).
+    patience : int
+        Epochs without a lower validation loss before stopping.
+    threads : int
+        torch threads while training.
+    calibrate : bool
+        Fit a temperature on the validation split.
+    split : SplitConfig
+        Class balance and validation split.
+    seed : int
+    """
+
+    offset_invariant: bool = True
+    optimizer: str = "adadelta"
+    lr: float | None = None
+    init: str = "keras"
+    batch_size: int = 128
+    max_epochs: int = 20
+    samples_per_epoch: int | None = None
+    patience: int = 3
+    threads: int = 2
+    calibrate: bool = True
+    split: SplitConfig = field(default_factory=SplitConfig)
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        if self.optimizer not in OPTIMIZERS:
+            raise ModelError(f"unknown optimizer {self.optimizer!r}; choose {' or '.join(OPTIMIZERS)}")
+        if self.init not in INITS:
+            raise ModelError(f"unknown init {self.init!r}; choose {' or '.join(INITS)}")
+        for name in ("batch_size", "max_epochs", "patience", "threads"):
+            if int(getattr(self, name)) < 1:
+                raise ModelError(f"CNNConfig.{name} must be at least 1, got {getattr(self, name)}")
+
+
+def _new_net(config: CNNConfig) -> TraversabilityNet:
+    """A freshly initialised network (seeded, without touching the global torch RNG)."""
+    import torch
+
+    with torch.random.fork_rng():
+        torch.manual_seed(config.seed)
+        net = TraversabilityNet(offset_invariant=config.offset_invariant)
+        if config.init == "keras":
+            for layer in (net.conv1, net.conv2, net.conv3, net.fc1, net.fc2):
+                torch.nn.init.xavier_uniform_(layer.weight)
+                torch.nn.init.zeros_(layer.bias)
+    return net
+
+
+def _optimizer(net, config: CNNConfig):
+    import torch
+
+    if config.optimizer == "adadelta":
+        return torch.optim.Adadelta(net.parameters(), lr=config.lr or 1.0, rho=0.95, eps=1e-7)
+    return torch.optim.Adam(net.parameters(), lr=config.lr or 1e-3)
+
+
+@register_kind
+class CNNModel(Model):
+    """The paper's CNN (:class:`~travlib.classify.TraversabilityNet`) for traversability.
+
+    Attributes
+    ----------
+    net : TraversabilityNet
+        In eval mode, CPU, float32.
+    temperature : float
+        ``predict_proba == softmax(net(x) / temperature)[:, 1]``.
+    """
+
+    kind = "cnn"
+    config_class = CNNConfig
+    required_label = "traversable"
+
+    def __init__(self, config=None, **kwargs) -> None:
+        kwargs.setdefault("label_kind", self.required_label)
+        super().__init__(config, **kwargs)
+        if self.label_kind != self.required_label:
+            other = "turn-cnn" if self.kind == "cnn" else "cnn"
+            raise ModelError(f"a {self.kind} model predicts {self.required_label!r}, not {self.label_kind!r} "
+                             f"(for {self.label_kind!r} data use kind {other})")
+        self.net = TraversabilityNet(offset_invariant=self.config.offset_invariant).eval()
+        self.temperature = 1.0
+
+    # ----------------------------------------------------------- prediction
+    def logits(self, patches: np.ndarray, batch_size: int = 2048) -> np.ndarray:
+        """Raw logits ``(N, 2)`` float32 (before the temperature) of float patches ``(N, m, m)``."""
+        import torch
+
+        out = np.empty((len(patches), 2), dtype=np.float32)
+        with torch.inference_mode():
+            for a in range(0, len(patches), batch_size):
+                x = torch.from_numpy(np.asarray(patches[a:a + batch_size], dtype=np.float32))[:, None]
+                out[a:a + batch_size] = self.net(x).numpy()
+        return out
+
+    def _predict(self, patches: np.ndarray) -> np.ndarray:
+        import torch
+
+        with torch.inference_mode():
+            z = self.net(torch.from_numpy(patches)[:, None])
+            return torch.softmax(z / self.temperature, dim=1)[:, 1].double().numpy()
+
+    # ------------------------------------------------------------- training
+    def _set_logits(self, patchset, batch_size: int = 2048) -> np.ndarray:
+        out = np.empty((len(patchset), 2), dtype=np.float32)
+        for a in range(0, len(patchset), batch_size):
+            rows = np.arange(a, min(a + batch_size, len(patchset)))
+            out[a:a + batch_size] = self.logits(patchset.patches(rows))
+        return out
+
+    def fit(self, split, progress: bool = True) -> CNNModel:
+        import torch
+        from torch.nn import functional as F
+        from tqdm.auto import tqdm
+
+        if split.label_kind != self.label_kind:
+            raise ModelError(f"a {self.kind} model learns {self.label_kind!r} labels; the training data is "
+                             f"labelled {split.label_kind!r}" + (" (use kind turn-cnn)" if self.kind == "cnn"
+                                                                 else " (use kind cnn)"))
+        cfg = self.config
+        self.robot = split.robot
+        t0 = time.perf_counter()
+        threads = torch.get_num_threads()
+        torch.set_num_threads(cfg.threads)
+        try:
+            net = _new_net(cfg)
+            net = net.to(memory_format=torch.channels_last)  # faster CPU convolutions; same numbers
+            opt = _optimizer(net, cfg)
+            rng = np.random.default_rng(cfg.seed)
+            train, val = split.train, split.val
+            n = len(train)
+            if n == 0:
+                raise ModelError("the training split is empty")
+            per_epoch = int(cfg.samples_per_epoch or n)
+            y_all = torch.from_numpy(train.labels.astype(np.int64))
+            w_all = torch.from_numpy(train.weights.astype(np.float32))
+            history, best, best_loss, stale = [], None, np.inf, 0
+            for epoch in range(1, cfg.max_epochs + 1):
+                net.train()
+                order = rng.permutation(n) if per_epoch >= n else rng.choice(n, per_epoch, replace=False)
+                if per_epoch > n:
+                    order = np.concatenate([order, rng.integers(0, n, per_epoch - n)])
+                t_epoch = time.perf_counter()
+                total, seen = 0.0, 0
+                bar = tqdm(range(0, per_epoch, cfg.batch_size), unit="batch", leave=False, file=sys.stderr,
+                           desc=f"{self.kind} epoch {epoch}/{cfg.max_epochs}",
+                           disable=None if progress else True)
+                for a in bar:
+                    idx = order[a:a + cfg.batch_size]
+                    x = torch.from_numpy(train.patches(idx))[:, None]
+                    x = x.contiguous(memory_format=torch.channels_last)
+                    w = w_all[idx]
+                    loss = (F.cross_entropy(net(x), y_all[idx], reduction="none") * w).sum() / w.sum()
+                    opt.zero_grad(set_to_none=True)
+                    loss.backward()
+                    opt.step()
+                    total += float(loss.detach()) * len(idx)
+                    seen += len(idx)
+                    bar.set_postfix(loss=f"{total / seen:.4f}", refresh=False)
+                bar.close()
+                net.eval()
+                self.net = net
+                dt = time.perf_counter() - t_epoch
+                row = {"epoch": epoch, "train_loss": total / seen, "train_s": round(dt, 3),
+                       "samples_per_s": round(seen / max(dt, 1e-9), 1)}
+                if len(val):
+                    z = self._set_logits(val)
+                    p = torch.softmax(torch.from_numpy(z), 1)[:, 1].double().numpy()
+                    val_loss = float(np.average(F.cross_entropy(torch.from_numpy(z), torch.from_numpy(
+                        val.labels.astype(np.int64)), reduction="none").numpy(), weights=val.weights))
+                    row.update(val_loss=val_loss, val_acc=accuracy(val.labels, p), val_auc=auc(val.labels, p))
+                    if val_loss < best_loss - 1e-6:
+                        best_loss, best, stale = val_loss, copy.deepcopy(net.state_dict()), 0
+                    else:
+                        stale += 1
+                else:
+                    best = copy.deepcopy(net.state_dict())
+                history.append(row)
+                if progress:
+                    print(f"{self.kind} epoch {epoch}: " + ", ".join(
+                        f"{k} {v:.4f}" for k, v in row.items() if isinstance(v, float) and k != "train_s"),
+                        file=sys.stderr)
+                if len(val) and stale >= cfg.patience:
+                    break
+        finally:
+            torch.set_num_threads(threads)
+        net = TraversabilityNet(offset_invariant=cfg.offset_invariant)  # contiguous weights, as after loading
+        net.load_state_dict({k: v.contiguous() for k, v in best.items()})
+        self.net = net.eval()
+        self.temperature = 1.0
+        metrics, calibration = {}, None
+        if len(val):
+            z = self._set_logits(val)
+            margin = (z[:, 1] - z[:, 0]).astype(np.float64)
+            p_raw = 1.0 / (1.0 + np.exp(-margin))
+            if cfg.calibrate:
+                self.temperature = fit_temperature(margin, val.labels, val.weights)
+            p = 1.0 / (1.0 + np.exp(-margin / self.temperature))
+            ece = lambda q: expected_calibration_error(val.labels, q, weights=val.weights)  # noqa: E731
+            calibration = {"method": "temperature scaling on the validation split",
+                           "temperature": self.temperature, "val_ece_before": ece(p_raw),
+                           "val_ece_after": ece(p)}
+            metrics = {"val": {"n": len(val), "acc": accuracy(val.labels, p), "auc": auc(val.labels, p),
+                               "loss": best_loss, "best_epoch": int(np.argmin([h.get("val_loss", np.inf)
+                                                                              for h in history]) + 1)}}
+        self.card = self._make_card(split, metrics, calibration, history, time.perf_counter() - t0)
+        return self
+
+    # ---------------------------------------------------------------- files
+    def _arrays(self) -> dict[str, np.ndarray]:
+        arrays = {f"net.{k}": v.detach().cpu().numpy() for k, v in self.net.state_dict().items()}
+        arrays["temperature"] = np.array(self.temperature, dtype=np.float64)
+        return arrays
+
+    def _restore(self, arrays: dict[str, np.ndarray]) -> None:
+        import torch
+
+        state = {k[4:]: torch.from_numpy(np.array(v)) for k, v in arrays.items() if k.startswith("net.")}
+        self.net.load_state_dict(state, strict=True)
+        self.net.eval()
+        self.temperature = float(arrays["temperature"])
+        if not self.temperature > 0:
+            raise ModelError(f"temperature must be positive, got {self.temperature}")
+
+
+@dataclass(frozen=True)
+class TurnCNNConfig(CNNConfig):
+    """:class:`CNNConfig` with defaults for the small turn-in-place datasets (one sample per run)."""
+
+    batch_size: int = 32
+    max_epochs: int = 40
+    patience: int = 6
+
+
+@register_kind
+class TurnCNNModel(CNNModel):
+    """The same CNN pipeline on the turn-in-place datasets: P(turn by 45 degrees in place succeeds)."""
+
+    kind = "turn-cnn"
+    config_class = TurnCNNConfig
+    required_label = "turnable"
+
+    def __init__(self, config=None, **kwargs) -> None:
+        if type(config) is CNNConfig:  # a plain CNN config: same fields, keep its values
+            from dataclasses import fields
+
+            config = TurnCNNConfig(**{f.name: getattr(config, f.name) for f in fields(CNNConfig)})
+        super().__init__(config, **kwargs)

@@ -1,0 +1,223 @@
+"""Training data for the classifiers: datasets by name, class balance and an honest validation split.
+
+Owns :class:`SplitConfig` (how the training samples are balanced and which are held out),
+:func:`make_split` (a :class:`TrainingSplit` of one or more datasets) and
+:func:`resolve_dataset` (a dataset folder or a named dataset of the profile).
+
+Class balance (``SplitConfig.balance``)
+    ``"view"`` (default, as the paper's balanced datasets): each dataset's class-balanced
+    view, :meth:`~travlib.sim.dataset.Dataset.balanced_indices` with the split's seed
+    (every minority sample and as many majority samples); ``"weights"``: every sample,
+    with per-class weights ``N / (2 N_class)`` in the loss (and in the random forest /
+    logistic regression); ``"none"``: every sample, unweighted (the baseline's default:
+    "the most frequent class of the training set").
+
+Validation split (``SplitConfig.val_by``)
+    Samples of one run are consecutive poses 0.05 s apart, nearly identical patches; a
+    random split would put copies of each training pose in the validation set. So whole
+    groups are held out: ``"terrain"`` (default: every sample of the held-out terrains)
+    or ``"run"``. Groups are drawn in a seeded order until ``val_fraction`` of the
+    samples is reached. With fewer than :data:`MIN_TERRAIN_GROUPS` terrains (a single real
+    map), ``"terrain"`` falls back to ``"run"``; the card says which was used.
+"""
+
+from __future__ import annotations
+
+import hashlib
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from ._base import ModelError
+
+BALANCES = ("view", "weights", "none")
+VAL_BY = ("terrain", "run")
+
+#: Fewest terrains for a split by terrain.
+MIN_TERRAIN_GROUPS = 4
+
+
+@dataclass(frozen=True)
+class SplitConfig:
+    """Class balance and validation split of a training run (module docstring).
+
+    Attributes
+    ----------
+    balance : {"view", "weights", "none"}
+    val_by : {"terrain", "run"}
+    val_fraction : float
+        Target fraction of the (balanced) samples held out for validation.
+    seed : int
+        Seed of the balanced view and of the held-out groups.
+    """
+
+    balance: str = "view"
+    val_by: str = "terrain"
+    val_fraction: float = 0.15
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        if self.balance not in BALANCES:
+            raise ModelError(f"unknown balance {self.balance!r}; choose one of {', '.join(BALANCES)}")
+        if self.val_by not in VAL_BY:
+            raise ModelError(f"unknown validation split {self.val_by!r}; choose {' or '.join(VAL_BY)}")
+        if not 0.0 <= self.val_fraction < 0.9:
+            raise ModelError(f"val_fraction must be in [0, 0.9), got {self.val_fraction}")
+
+
+class PatchSet:
+    """Some samples of some datasets: where their patches are, their labels, groups and weights.
+
+    ``patches(sel)`` gathers float32 patches in batches from the datasets' float16 memmaps.
+    """
+
+    def __init__(self, datasets, ds_index: np.ndarray, rows: np.ndarray, weights: np.ndarray | None = None):
+        self.datasets = list(datasets)
+        self.ds_index = np.asarray(ds_index, dtype=np.int64)
+        self.rows = np.asarray(rows, dtype=np.int64)
+        self.labels = np.zeros(len(self.rows), dtype=bool)
+        for i, ds in enumerate(self.datasets):
+            m = self.ds_index == i
+            self.labels[m] = ds.labels[self.rows[m]]
+        self.weights = np.ones(len(self.rows)) if weights is None else np.asarray(weights, dtype=np.float64)
+
+    def __len__(self) -> int:
+        return len(self.rows)
+
+    @property
+    def positive_fraction(self) -> float | None:
+        return float(self.labels.mean()) if len(self) else None
+
+    def run_keys(self) -> np.ndarray:
+        """One string per sample naming its dataset and run (the bootstrap's resampling unit)."""
+        out = np.empty(len(self), dtype=object)
+        for i, ds in enumerate(self.datasets):
+            m = self.ds_index == i
+            out[m] = [f"{ds.meta['name']}/{r}" for r in ds.samples["run_id"].to_numpy()[self.rows[m]]]
+        return out
+
+    def patches(self, sel=None) -> np.ndarray:
+        """float32 patches ``(len(sel), m, m)`` of the samples ``sel`` (default: all), in ``sel`` order."""
+        sel = np.arange(len(self)) if sel is None else np.asarray(sel)
+        m = self.datasets[0].patches.shape[1] if self.datasets else 0
+        out = np.empty((len(sel), m, m), dtype=np.float32)
+        dsi, rows = self.ds_index[sel], self.rows[sel]
+        for i, ds in enumerate(self.datasets):
+            where = np.flatnonzero(dsi == i)
+            if len(where):
+                order = np.argsort(rows[where], kind="stable")  # ascending rows: sequential memmap reads
+                out[where[order]] = ds.patches[rows[where][order]]
+        return out
+
+
+class TrainingSplit:
+    """Training and validation :class:`PatchSet` of some datasets; :meth:`describe` is for the card."""
+
+    def __init__(self, datasets, train: PatchSet, val: PatchSet, config: SplitConfig, val_by_used: str,
+                 val_groups: list[str]):
+        self.datasets = list(datasets)
+        self.train, self.val = train, val
+        self.config = config
+        self.val_by_used = val_by_used
+        self.val_groups = val_groups
+        meta = self.datasets[0].meta
+        self.label_kind = meta["label_kind"]
+        self.robot = meta["robot"]
+        self.patch = meta["patch"]
+
+    def data_hash(self) -> str:
+        """Hash of the datasets' spec hashes (in order) and the split: the key of a trained model."""
+        h = hashlib.sha256()
+        for ds in self.datasets:
+            h.update(f"{ds.meta['config_hash']}|{ds.meta.get('terrains_sha256')}|{len(ds)};".encode())
+        h.update(repr(self.config).encode())
+        return h.hexdigest()[:16]
+
+    def describe(self) -> dict:
+        return {"datasets": [{"name": ds.meta["name"], "config_hash": ds.meta["config_hash"],
+                              "terrains_sha256": ds.meta.get("terrains_sha256"), "samples": len(ds),
+                              "positive_fraction": ds.meta["counts"]["positive_fraction"],
+                              "label_kind": ds.meta["label_kind"], "spec": ds.meta.get("config")}
+                             for ds in self.datasets],
+                "data_hash": self.data_hash(), "balance": self.config.balance,
+                "val_by": self.val_by_used, "val_fraction": self.config.val_fraction,
+                "val_groups": self.val_groups, "split_seed": self.config.seed,
+                "n_train": len(self.train), "n_val": len(self.val),
+                "train_positive_fraction": self.train.positive_fraction,
+                "val_positive_fraction": self.val.positive_fraction}
+
+
+def check_same_kind(datasets) -> None:
+    """Refuse to mix datasets of different label kinds, robots or patch geometries."""
+    if not datasets:
+        raise ModelError("no training dataset given")
+    ref = datasets[0].meta
+    for ds in datasets[1:]:
+        for key in ("label_kind", "robot"):
+            if ds.meta.get(key) != ref.get(key):
+                raise ModelError(f"datasets {ref['name']!r} and {ds.meta['name']!r} differ in {key} "
+                                 f"({ref.get(key)!r} vs {ds.meta.get(key)!r}); train on one kind")
+        a, b = ref["patch"], ds.meta["patch"]
+        if (a["size_px"], round(a["side_m"], 9)) != (b["size_px"], round(b["side_m"], 9)):
+            raise ModelError(f"datasets {ref['name']!r} and {ds.meta['name']!r} have different patches")
+
+
+def make_split(datasets, config: SplitConfig = SplitConfig()) -> TrainingSplit:
+    """Balance each dataset (``config.balance``) and hold out whole terrains or runs for validation."""
+    datasets = list(datasets)
+    check_same_kind(datasets)
+    rng = np.random.default_rng(config.seed)
+    ds_index, rows, keys_t, keys_r = [], [], [], []
+    for i, ds in enumerate(datasets):
+        idx = ds.indices(balanced=config.balance == "view", seed=config.seed)
+        ds_index.append(np.full(len(idx), i))
+        rows.append(idx)
+        name = ds.meta["name"]
+        keys_t.append(np.array([f"{name}/{t}" for t in ds.samples["terrain"].to_numpy()[idx]], dtype=object))
+        keys_r.append(np.array([f"{name}/{r}" for r in ds.samples["run_id"].to_numpy()[idx]], dtype=object))
+    ds_index, rows = np.concatenate(ds_index), np.concatenate(rows)
+    if len(rows) == 0:
+        raise ModelError("no training samples (a dataset with a single class has an empty balanced view; "
+                         "train with balance='weights' or 'none')")
+    val_by = config.val_by
+    keys_t = np.concatenate(keys_t)
+    if val_by == "terrain" and len(np.unique(keys_t)) < MIN_TERRAIN_GROUPS:
+        val_by = "run"
+    keys = keys_t if val_by == "terrain" else np.concatenate(keys_r)
+    groups, inverse, counts = np.unique(keys, return_inverse=True, return_counts=True)
+    order = rng.permutation(len(groups))
+    target = config.val_fraction * len(rows)
+    taken, held = 0, []
+    for g in order:
+        if taken >= target or len(held) >= len(groups) - 1:
+            break
+        held.append(g)
+        taken += counts[g]
+    is_val = np.isin(inverse, held)
+    parts = []
+    for mask in (~is_val, is_val):
+        s = PatchSet(datasets, ds_index[mask], rows[mask])
+        if config.balance == "weights" and len(s):
+            pos = s.labels.mean()
+            if 0 < pos < 1:
+                s.weights = np.where(s.labels, 0.5 / pos, 0.5 / (1 - pos))
+        parts.append(s)
+    return TrainingSplit(datasets, parts[0], parts[1], config, val_by, sorted(str(groups[g]) for g in held))
+
+
+def resolve_dataset(name_or_path, progress: bool = False, profile=None):
+    """A :class:`~travlib.sim.dataset.Dataset` from a folder written by ``travlib simulate``, or a named
+    dataset of the profile (``training``, ``evaluation``, ``quarry``, ..., ``*_turn``), made if missing."""
+    from ..errors import TravlibError
+    from ..sim.dataset import DATASET_KINDS, cached_dataset, dataset_spec, load_dataset
+
+    if not isinstance(name_or_path, (str, Path)):
+        return name_or_path  # already a Dataset
+    path = Path(name_or_path).expanduser()
+    if path.is_dir():
+        return load_dataset(path)
+    if str(name_or_path) in DATASET_KINDS:
+        return cached_dataset(dataset_spec(str(name_or_path), profile), progress=progress)
+    raise TravlibError(f"no such dataset folder or named dataset: {str(name_or_path)!r} "
+                       f"(named: {', '.join(DATASET_KINDS)})")

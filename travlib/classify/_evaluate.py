@@ -1,0 +1,178 @@
+"""Evaluating classifiers on datasets, beside the paper's Table I.
+
+:func:`evaluate` scores one model on datasets (one view: balanced or natural) in the shape
+of ``travlib evaluate --json``; :func:`evaluation_table` scores several models on several
+datasets in both views, predicting each (model, dataset) pair once, for chapter 4. Every
+row carries ACC and AUC with 95 % bootstrap intervals over runs and the ECE
+(:func:`~travlib.classify._metrics.score`). The paper's figures are
+:data:`PAPER_TABLE_I` and :data:`PAPER_TURNABILITY` (from ``MANIFEST.md`` / Table I).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ._base import Model, ModelError, shipped_model
+from ._metrics import score
+
+#: The paper's Table I: samples and (ACC, AUC) of CNN, FB (hog-rf) and BL (baseline), per dataset.
+_TABLE_I = [  # dataset, samples, (ACC, AUC) of CNN, FB, BL
+    ("evaluation", 150_000, (0.926, 0.970), (0.703, 0.746), (0.544, 0.527)),
+    ("quarry", 100_000, (0.819, 0.840), (0.723, 0.762), (0.542, 0.499)),
+    ("sullens", 100_000, (0.858, 0.884), (0.781, 0.799), (0.527, 0.501)),
+    ("gravelpit", 60_000, (0.832, 0.839), (0.769, 0.802), (0.577, 0.504)),
+    ("eth_asl", 30_000, (0.887, 0.921), (0.789, 0.817), (0.492, 0.511)),
+    ("slope", 40_000, (0.864, 0.875), (0.761, 0.780), (0.530, 0.501)),
+    ("bars", 20_000, (0.961, 0.980), (0.829, 0.863), (0.493, 0.498)),
+]
+PAPER_TABLE_I = {d: {"samples": n, "cnn": c, "hog-rf": f, "baseline": b} for d, n, c, f, b in _TABLE_I}
+
+#: The paper's turnability classifier (ACC, AUC) (Sec. V-D).
+PAPER_TURNABILITY = {"evaluation_turn": (0.843, 0.874), "quarry_turn": (0.828, 0.834)}
+
+#: The named datasets of Table I, in its order.
+TABLE_I_DATASETS = tuple(PAPER_TABLE_I)
+
+
+def predict_dataset(model: Model, ds, indices=None, batch_size: int = 8192) -> np.ndarray:
+    """P(positive) of ``ds``'s samples ``indices`` (default: all), read from its memmap in batches."""
+    model.check_dataset(ds)
+    idx = np.arange(len(ds)) if indices is None else np.asarray(indices)
+    out = np.empty(len(idx), dtype=np.float64)
+    for a in range(0, len(idx), batch_size):
+        rows = idx[a:a + batch_size]
+        out[a:a + batch_size] = model.predict_proba(np.asarray(ds.patches[rows], dtype=np.float32))
+    return out
+
+
+def _view(ds, balanced: bool, seed: int) -> np.ndarray:
+    return ds.indices(balanced=balanced, seed=seed)
+
+
+def _score_view(ds, p_all: np.ndarray, balanced: bool, n_boot: int, seed: int) -> dict:
+    idx = _view(ds, balanced, seed)
+    groups = ds.samples["run_id"].to_numpy()[idx]
+    row = score(ds.labels[idx], p_all[idx], groups, n_boot=n_boot, rng=np.random.default_rng(seed))
+    if len(idx) == 0 and balanced:
+        row["auc_note"] = "the balanced view is empty: the dataset has a single class"
+    return row
+
+
+def model_name(model: Model, path=None) -> str:
+    """How a model is named in tables: its file, or ``shipped:<kind>``; ``(provisional)`` if so."""
+    name = str(path) if path is not None else model.card.get("name") or model.kind
+    return name + (" (provisional)" if model.card.get("provisional") else "")
+
+
+def default_model_for(ds) -> Model:
+    """The shipped model for a dataset's labels: ``cnn`` (traversable) or ``turn-cnn`` (turnable)."""
+    return shipped_model("turn-cnn" if ds.meta.get("label_kind") == "turnable" else "cnn")
+
+
+def _unique_names(datasets) -> list[str]:
+    names, seen = [], {}
+    for ds in datasets:
+        n = ds.meta["name"]
+        seen[n] = seen.get(n, 0) + 1
+        names.append(n if seen[n] == 1 else f"{n}#{seen[n]}")
+    return names
+
+
+def evaluate(model: Model | None, datasets, *, balanced: bool = False, n_boot: int = 1000, seed: int = 0,
+             name: str | None = None) -> dict:
+    """Score ``model`` on every dataset: ``{"model": ..., "view": ..., "datasets": {NAME: row}}``.
+
+    ``model=None`` uses the shipped model matching each dataset's labels (:func:`default_model_for`).
+    A row has ``n, runs, positive_fraction, acc, auc, acc_ci, auc_ci, ece`` (and ``auc_note``
+    when the AUC is undefined). A model that does not fit a dataset (robot, patch, labels) is a
+    :class:`ModelError`.
+    """
+    from ._data import resolve_dataset
+
+    datasets = [resolve_dataset(d) for d in (datasets if isinstance(datasets, (list, tuple)) else [datasets])]
+    models = [model if model is not None else default_model_for(ds) for ds in datasets]
+    for m, ds in zip(models, datasets, strict=True):
+        m.check_dataset(ds)
+    rows = {}
+    for m, ds, nm in zip(models, datasets, _unique_names(datasets), strict=True):
+        idx = _view(ds, balanced, seed)
+        p_all = np.full(len(ds), np.nan)
+        p_all[idx] = predict_dataset(m, ds, idx)
+        rows[nm] = _score_view(ds, p_all, balanced, n_boot, seed)
+        if model is None:
+            rows[nm]["model"] = model_name(m, f"shipped:{m.kind}")
+    names = sorted({model_name(m, f"shipped:{m.kind}") for m in models}) if model is None else None
+    return {"model": name or (", ".join(names) if names else model_name(model)),
+            "view": "balanced" if balanced else "natural", "datasets": rows}
+
+
+def evaluation_table(models: dict[str, Model], datasets, *, views=("balanced", "natural"), n_boot: int = 1000,
+                     seed: int = 0, predictions: dict | None = None):
+    """Long table (pandas) of every model on every dataset and view, one row each.
+
+    Columns: ``dataset, view, model, n, runs, positive_fraction, acc, acc_lo, acc_hi, auc,
+    auc_lo, auc_hi, ece, auc_note, paper_acc, paper_auc``. ``predictions`` (optional) is a
+    dict filled with ``{(model name, dataset name): P over all samples}`` for later plots.
+    """
+    import pandas as pd
+
+    from ._data import resolve_dataset
+
+    datasets = [resolve_dataset(d) for d in datasets]
+    out = []
+    for ds, dname in zip(datasets, _unique_names(datasets), strict=True):
+        for mname, m in models.items():
+            try:
+                m.check_dataset(ds)
+            except ModelError:
+                continue  # e.g. a traversability model on a turn dataset
+            p_all = predict_dataset(m, ds)
+            if predictions is not None:
+                predictions[(mname, dname)] = p_all
+            for view in views:
+                r = _score_view(ds, p_all, view == "balanced", n_boot, seed)
+                paper = _paper_figures(dname, m.kind)
+                acc_ci, auc_ci = r["acc_ci"] or [None, None], r["auc_ci"] or [None, None]
+                out.append({"dataset": dname, "view": view, "model": mname, "n": r["n"], "runs": r["runs"],
+                            "positive_fraction": r["positive_fraction"], "acc": r["acc"],
+                            "acc_lo": acc_ci[0], "acc_hi": acc_ci[1], "auc": r["auc"], "auc_lo": auc_ci[0],
+                            "auc_hi": auc_ci[1], "ece": r["ece"],
+                            "auc_note": r.get("auc_note"), "paper_acc": paper[0], "paper_auc": paper[1]})
+    return pd.DataFrame(out)
+
+
+def _paper_figures(dataset: str, kind: str) -> tuple[float | None, float | None]:
+    if dataset in PAPER_TURNABILITY and kind == "turn-cnn":
+        return PAPER_TURNABILITY[dataset]
+    return PAPER_TABLE_I.get(dataset, {}).get(kind, (None, None))
+
+
+def _missing(v) -> bool:
+    return v is None or (isinstance(v, float) and np.isnan(v))
+
+
+def table_i(table, view: str = "balanced", metric_digits: int = 3):
+    """Wide Table I (pandas): one row per dataset, ``ACC``/``AUC`` of each model with its interval
+    (``0.912 [0.90, 0.93]``) and the paper's figures beside them where it has them."""
+    import pandas as pd
+
+    t = table[table["view"] == view]
+
+    def fmt(v, lo, hi):
+        if _missing(v):
+            return "n/a"
+        ci = "" if _missing(lo) else f" [{lo:.2f}, {hi:.2f}]"
+        return f"{v:.{metric_digits}f}{ci}"
+
+    rows = []
+    for dname, g in t.groupby("dataset", sort=False):
+        pos = g["positive_fraction"].iloc[0]
+        row = {"dataset": dname, "n": int(g["n"].iloc[0]),
+               "positive": None if pos is None else round(float(pos), 3)}
+        for _, r in g.iterrows():
+            row[f"{r['model']} ACC"] = fmt(r["acc"], r["acc_lo"], r["acc_hi"])
+            row[f"{r['model']} AUC"] = fmt(r["auc"], r["auc_lo"], r["auc_hi"])
+            if not _missing(r["paper_acc"]):
+                row[f"{r['model']} paper"] = f"{r['paper_acc']:.3f} / {r['paper_auc']:.3f}"
+        rows.append(row)
+    return pd.DataFrame(rows).set_index("dataset")

@@ -1,0 +1,186 @@
+"""Scores of probabilistic classifiers: ACC, AUC, bootstrap intervals over runs, calibration.
+
+* :func:`score`: ACC (threshold 0.5) and AUC (scikit-learn) with 95 % intervals from a
+  bootstrap **over runs** (whole runs are resampled with replacement: the samples of a run
+  are consecutive, strongly correlated poses, so resampling samples would give intervals
+  far too narrow), plus the expected calibration error. A set with a single class has
+  ``auc = None`` and an ``auc_note`` saying why.
+* :func:`expected_calibration_error`, :func:`reliability_curve`: equal-width bins of the
+  predicted P(positive); ECE = sum over bins of (bin share) x |observed positive rate -
+  mean prediction|.
+* :func:`fit_temperature`: temperature scaling (Guo et al., 2017) of a two-logit network,
+  ``p = softmax(z / T)[1] = sigmoid((z1 - z0) / T)``, ``T`` minimising the log loss.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+#: Bins of the reliability diagram and of the ECE.
+N_BINS = 10
+
+
+def _rng(rng):
+    return rng if isinstance(rng, np.random.Generator) else np.random.default_rng(rng)
+
+
+def accuracy(y: np.ndarray, p: np.ndarray, weights: np.ndarray | None = None) -> float:
+    """Fraction of samples whose thresholded prediction ``p > 0.5`` equals the label."""
+    hit = (np.asarray(p) > 0.5) == np.asarray(y, dtype=bool)
+    return float(np.average(hit, weights=weights)) if len(hit) else float("nan")
+
+
+def auc(y: np.ndarray, p: np.ndarray, weights: np.ndarray | None = None) -> float | None:
+    """Area under the ROC curve (scikit-learn); ``None`` when ``y`` holds a single class."""
+    from sklearn.metrics import roc_auc_score
+
+    y = np.asarray(y, dtype=bool)
+    present = y if weights is None else y[np.asarray(weights) > 0]
+    if present.all() or not present.any():
+        return None
+    return float(roc_auc_score(y, p, sample_weight=weights))
+
+
+def reliability_curve(y: np.ndarray, p: np.ndarray, n_bins: int = N_BINS,
+                      weights: np.ndarray | None = None) -> dict:
+    """Per equal-width bin of ``p``: mean prediction, observed positive rate and weight (count)."""
+    y = np.asarray(y, dtype=np.float64)
+    p = np.asarray(p, dtype=np.float64)
+    w = np.ones_like(p) if weights is None else np.asarray(weights, dtype=np.float64)
+    b = np.clip((p * n_bins).astype(int), 0, n_bins - 1)
+    count = np.bincount(b, weights=w, minlength=n_bins)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        mean_p = np.bincount(b, weights=w * p, minlength=n_bins) / count
+        rate = np.bincount(b, weights=w * y, minlength=n_bins) / count
+    return {"edges": np.linspace(0, 1, n_bins + 1), "mean_predicted": mean_p, "positive_rate": rate,
+            "count": count}
+
+
+def expected_calibration_error(y: np.ndarray, p: np.ndarray, n_bins: int = N_BINS,
+                               weights: np.ndarray | None = None) -> float:
+    """ECE of P(positive) over ``n_bins`` equal-width bins."""
+    c = reliability_curve(y, p, n_bins, weights)
+    total = c["count"].sum()
+    if total <= 0:
+        return float("nan")
+    ok = c["count"] > 0
+    return float(np.sum(c["count"][ok] * np.abs(c["positive_rate"][ok] - c["mean_predicted"][ok])) / total)
+
+
+def single_class_note(y: np.ndarray) -> str | None:
+    """Why the AUC is undefined (``None`` when both classes are present)."""
+    y = np.asarray(y, dtype=bool)
+    if len(y) == 0:
+        return "no samples"
+    if y.all() or not y.any():
+        return f"every sample is {'positive' if y.all() else 'negative'}: ROC AUC needs both classes"
+    return None
+
+
+class RankedAUC:
+    """AUC of fixed scores under changing sample weights, in O(N) per weighting.
+
+    The scores are sorted once; for weights ``w`` the AUC is the Mann-Whitney statistic
+    ``sum_pos w_i (W_neg below p_i + W_neg tied / 2) / (W_pos W_neg)``, which equals
+    scikit-learn's weighted ``roc_auc_score``. Used by the bootstrap, where the weights are
+    the number of times each sample's run was drawn.
+    """
+
+    def __init__(self, y: np.ndarray, p: np.ndarray) -> None:
+        p = np.asarray(p, dtype=np.float64)
+        self.order = np.argsort(p, kind="mergesort")
+        ps = p[self.order]
+        self.pos = np.asarray(y, dtype=np.float64)[self.order]
+        self.tie = np.concatenate([[0], np.cumsum(ps[1:] != ps[:-1])]) if len(ps) else np.zeros(0, dtype=int)
+        self.n_tie = int(self.tie[-1]) + 1 if len(ps) else 0
+
+    def __call__(self, w: np.ndarray | None = None) -> float | None:
+        w = np.ones(len(self.order)) if w is None else np.asarray(w, dtype=np.float64)[self.order]
+        wp = np.bincount(self.tie, w * self.pos, self.n_tie)
+        wn = np.bincount(self.tie, w * (1.0 - self.pos), self.n_tie)
+        n_pos, n_neg = wp.sum(), wn.sum()
+        if n_pos <= 0 or n_neg <= 0:
+            return None
+        below = np.cumsum(wn) - wn
+        return float(np.sum(wp * (below + 0.5 * wn)) / (n_pos * n_neg))
+
+
+def _interval(values: list[float], level: float):
+    if not values:
+        return None
+    a = (1 - level) / 2
+    lo, hi = np.quantile(values, [a, 1 - a])
+    return [float(lo), float(hi)]
+
+
+def bootstrap_ci(y, p, groups, metric, n_boot: int = 1000, level: float = 0.95, rng=None):
+    """Percentile interval of ``metric`` under a bootstrap of whole groups (runs).
+
+    Each replicate draws as many groups as there are, with replacement; a sample's weight is
+    the number of times its group was drawn. ``metric`` is ``"acc"``, ``"auc"`` or a function
+    ``metric(y, p, weights) -> float | None``. Replicates where the metric is undefined (one
+    class only) are skipped. Returns ``[lo, hi]`` or ``None`` (no defined replicate).
+    """
+    rng = _rng(rng)
+    y = np.asarray(y, dtype=bool)
+    _, inverse = np.unique(np.asarray(groups), return_inverse=True)
+    n_groups = int(inverse.max()) + 1 if len(inverse) else 0
+    if n_groups == 0:
+        return None
+    if metric == "acc":  # per-group sums: O(groups) per replicate
+        hits = np.bincount(inverse, (np.asarray(p) > 0.5) == y, n_groups)
+        sizes = np.bincount(inverse, minlength=n_groups).astype(np.float64)
+        draws = np.stack([np.bincount(rng.integers(0, n_groups, n_groups), minlength=n_groups)
+                          for _ in range(int(n_boot))])
+        return _interval(list((draws @ hits) / (draws @ sizes)), level)
+    if metric == "auc":
+        ranked = RankedAUC(y, p)
+        metric = lambda _y, _p, w: ranked(w)  # noqa: E731
+    values = []
+    for _ in range(int(n_boot)):
+        draws = np.bincount(rng.integers(0, n_groups, n_groups), minlength=n_groups)
+        v = metric(y, p, draws[inverse].astype(np.float64))
+        if v is not None and np.isfinite(v):
+            values.append(v)
+    return _interval(values, level)
+
+
+def score(y, p, groups, n_boot: int = 1000, rng=None) -> dict:
+    """``n, runs, positive_fraction, acc, auc, acc_ci, auc_ci, ece``; ``auc_note`` when AUC is undefined."""
+    rng = _rng(rng)
+    y = np.asarray(y, dtype=bool)
+    p = np.asarray(p, dtype=np.float64)
+    empty = len(y) == 0
+    out = {"n": int(len(y)), "runs": 0 if empty else int(len(np.unique(np.asarray(groups)))),
+           "positive_fraction": None if empty else float(y.mean()),
+           "acc": None if empty else accuracy(y, p), "auc": auc(y, p),
+           "acc_ci": None if empty else bootstrap_ci(y, p, groups, "acc", n_boot, rng=rng),
+           "auc_ci": None, "ece": None if empty else expected_calibration_error(y, p)}
+    note = single_class_note(y)
+    if note is None:
+        out["auc_ci"] = bootstrap_ci(y, p, groups, "auc", n_boot, rng=rng)
+    else:
+        out["auc_note"] = note
+    return out
+
+
+def fit_temperature(margin: np.ndarray, y: np.ndarray, weights: np.ndarray | None = None,
+                    bounds=(0.05, 20.0)) -> float:
+    """The temperature ``T`` minimising the log loss of ``sigmoid(margin / T)`` (``margin = z1 - z0``).
+
+    Returns 1.0 when ``y`` holds a single class (nothing to calibrate against).
+    """
+    from scipy.optimize import minimize_scalar
+
+    m = np.asarray(margin, dtype=np.float64)
+    y = np.asarray(y, dtype=bool)
+    if single_class_note(y) is not None:
+        return 1.0
+    w = np.ones_like(m) if weights is None else np.asarray(weights, dtype=np.float64)
+    s = np.where(y, 1.0, -1.0)
+
+    def nll(log_t: float) -> float:
+        return float(np.sum(w * np.logaddexp(0.0, -s * m / np.exp(log_t))) / w.sum())
+
+    res = minimize_scalar(nll, bounds=np.log(bounds), method="bounded", options={"xatol": 1e-4})
+    return float(np.exp(res.x))

@@ -1,0 +1,82 @@
+"""Training a model of a named kind on named datasets, through the cache.
+
+:func:`train_model` resolves the datasets (folders or named datasets of the profile),
+splits them (:func:`~travlib.classify._data.make_split`), fits the model and stores it in
+the cache entry ``$TRAVLIB_CACHE/model/<hash>/model.npz``, keyed by the kind, its config
+(seed included) and the datasets' spec and terrain hashes: a second call (a second book
+build) loads the stored model instead of training again.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from ..cache import cached
+from ._base import FORMAT_VERSION, Model, load_model, make_model
+from ._data import check_same_kind, make_split, resolve_dataset
+
+MODEL_FILE = "model.npz"
+
+
+def datasets_key(datasets) -> list[dict]:
+    """What identifies training data in a cache key: each dataset's name, spec hash, terrains and size."""
+    return [{"name": ds.meta["name"], "config_hash": ds.meta["config_hash"],
+             "terrains_sha256": ds.meta.get("terrains_sha256"), "samples": len(ds)} for ds in datasets]
+
+
+def training_config(kind: str, profile=None, **changes):
+    """The default config of ``kind`` at the scale of ``profile`` (default: the current one).
+
+    CNN kinds take their epochs from the profile (``cnn_epochs``, ``cnn_samples_per_epoch``;
+    the turn-in-place datasets are small, so ``turn-cnn`` gets 5 times the epochs); ``changes``
+    override fields of the config.
+    """
+    from dataclasses import replace
+
+    from ..profiles import current_profile
+    from ._base import model_class
+    from ._cnn import CNNConfig
+
+    p = profile or current_profile()
+    cfg = model_class(kind).config_class()
+    if isinstance(cfg, CNNConfig):
+        if kind == "turn-cnn":
+            cfg = replace(cfg, max_epochs=5 * p.cnn_epochs)
+        else:
+            cfg = replace(cfg, max_epochs=p.cnn_epochs, samples_per_epoch=p.cnn_samples_per_epoch)
+    return replace(cfg, **changes) if changes else cfg
+
+
+def train_model(kind: str, datasets, config=None, *, progress: bool = True, cache: bool = True) -> Model:
+    """Train (or load from the cache) a model of ``kind`` on ``datasets``.
+
+    Parameters
+    ----------
+    kind : str
+        A name of :data:`~travlib.classify.MODEL_KINDS`.
+    datasets : Dataset, str, Path or a list of them
+        Datasets, dataset folders or named datasets of the current profile.
+    config : optional
+        The kind's config (default: :func:`training_config` of the current profile).
+    progress : bool
+        Progress bars (tqdm, on stderr when it is a terminal) and per-epoch lines.
+    cache : bool
+        Use the cache (default); ``False`` always trains and stores nothing.
+    """
+    if not isinstance(datasets, (list, tuple)):
+        datasets = [datasets]
+    datasets = [resolve_dataset(d, progress=progress) for d in datasets]
+    check_same_kind(datasets)
+    config = training_config(kind) if config is None else config
+    model = make_model(kind, config, label_kind=datasets[0].meta["label_kind"])
+
+    def build(folder: Path) -> None:
+        model.fit(make_split(datasets, model.config.split), progress=progress)
+        model.save(folder / MODEL_FILE)
+
+    if not cache:
+        model.fit(make_split(datasets, model.config.split), progress=progress)
+        return model
+    key = {"kind": kind, "format": FORMAT_VERSION, "config": model.config, "datasets": datasets_key(datasets)}
+    folder = cached("model", key, build, model_kind=kind)
+    return load_model(folder / MODEL_FILE)

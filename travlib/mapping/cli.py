@@ -1,7 +1,112 @@
-"""Command line of :mod:`travlib.mapping` (commands added as the stage lands)."""
+"""Command line of :mod:`travlib.mapping`: ``travlib map``.
+
+``travlib map HEIGHTMAP [--resolution M --height-range M] [--model MODEL]
+[--turn-model MODEL | --no-turn] [--orientations 32] [--stride-m 0.1]
+[--scheduler ADDRESS] --out FILE.npz [--png FILE] [--geotiff FILE] [--json]``
+
+Every output is checked for writability before the (long) computation and
+written atomically, so a failure leaves no partial file. With ``--json`` one
+line ``{"cells", "orientations", "known_fraction", "seconds", "ms_per_m2",
+"out", ...}`` is printed.
+"""
 
 from __future__ import annotations
 
+import argparse
+import json
+import os
+import tempfile
+from pathlib import Path
+
+from ._dense import MappingError
+
+
+def _model_arg(text: str | None):
+    """``None`` (shipped), a shipped kind's name, or a model file."""
+    if text is None:
+        return None
+    from ..classify import shipped_model
+
+    if text in ("cnn", "turn-cnn") and not Path(text).exists():
+        return shipped_model(text)
+    from ..classify import load_model
+
+    return load_model(text)
+
+
+def _check_writable(path: Path) -> None:
+    """Fail now, not after the computation, if ``path`` cannot be written."""
+    if path.is_dir():
+        raise MappingError(f"cannot write {path}: it is a directory")
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+        os.close(fd)
+        os.unlink(tmp)
+    except OSError as exc:
+        raise MappingError(f"cannot write {path}: {exc.strerror or exc}") from None
+
+
+def _cmd_map(args: argparse.Namespace) -> int:
+    from ..cli import heightmap_from_args
+    from ._map import dense_map
+    from ._plot import save_geotiff, save_png, source_georeference
+
+    outputs = [Path(p) for p in (args.out, args.png, args.geotiff) if p is not None]
+    if not args.out.endswith(".npz"):
+        raise MappingError(f"--out must be a .npz file, got {args.out}")
+    for p in outputs:
+        _check_writable(p)
+    hm = heightmap_from_args(args.heightmap, args)
+    model = _model_arg(args.model)
+    turn = False if args.no_turn else _model_arg(args.turn_model)
+    tmap = dense_map(hm, model, turn, orientations=args.orientations, stride_m=args.stride_m,
+                     scheduler=args.scheduler, progress=not args.json)
+    if args.png:
+        save_png(tmap, args.png, hm)
+    if args.geotiff:
+        geo = source_georeference(args.heightmap)
+        left, bottom, crs = geo if geo is not None else (0.0, 0.0, None)
+        save_geotiff(tmap, args.geotiff, left, bottom, crs)
+    tmap.save(args.out)
+    seconds = float(tmap.meta["seconds"])
+    area_m2 = tmap.shape[0] * tmap.shape[1] * tmap.stride_m ** 2
+    info = {"cells": int(tmap.shape[0] * tmap.shape[1]), "orientations": tmap.orientations,
+            "known_fraction": round(tmap.known_fraction, 4), "seconds": round(seconds, 3),
+            "ms_per_m2": round(1e3 * seconds / area_m2, 3), "out": str(args.out),
+            "method": tmap.meta["method"],
+            "turn": tmap.cards["turn_model"] is not None}
+    if args.json:
+        print(json.dumps(info))
+    else:
+        print(f"{tmap!r}\nwrote {args.out} in {seconds:.1f} s ({info['ms_per_m2']:.1f} ms per m^2, "
+              f"{tmap.meta['method']} path)")
+    return 0
+
 
 def register(subparsers) -> None:
-    """Add this stage's commands (none yet)."""
+    """Add ``map``."""
+    from ..cli import add_heightmap_source_args
+
+    p = subparsers.add_parser(
+        "map", help="dense oriented traversability map of a heightmap",
+        description="Evaluate the traversability model densely: one probability per cell of side "
+                    "--stride-m and per heading (--orientations), plus turnability; write an .npz "
+                    "(and optionally a PNG overlay and a GeoTIFF aligned with the input).")
+    p.add_argument("heightmap", help="registered map name, .tif, .png or .npy")
+    add_heightmap_source_args(p)
+    p.add_argument("--model", metavar="MODEL", default=None,
+                   help="traversability model file, or 'cnn' (default: the shipped CNN)")
+    p.add_argument("--turn-model", metavar="MODEL", default=None,
+                   help="turnability model file, or 'turn-cnn' (default: the shipped turn CNN)")
+    p.add_argument("--no-turn", action="store_true", help="skip turnability (turn_prob all unknown)")
+    p.add_argument("--orientations", type=int, default=32, help="headings, 2 pi k / K (default: 32)")
+    p.add_argument("--stride-m", type=float, default=0.1, help="cell side [m] (default: 0.1)")
+    p.add_argument("--scheduler", metavar="ADDRESS", default=None,
+                   help="run the tiles on a Dask distributed scheduler at ADDRESS")
+    p.add_argument("--out", required=True, metavar="FILE.npz", help="the map file")
+    p.add_argument("--png", metavar="FILE", default=None, help="also draw the min over headings as a PNG")
+    p.add_argument("--geotiff", metavar="FILE", default=None,
+                   help="also write a GeoTIFF aligned with the input")
+    p.add_argument("--json", action="store_true", help="print one line of JSON")
+    p.set_defaults(func=_cmd_map)

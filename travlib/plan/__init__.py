@@ -1,4 +1,4 @@
-"""Planning on probabilistic traversability maps (paper, Sec. IV-E).
+"""Planning on probabilistic traversability maps (paper, Sec. IV-E), and checking plans in simulation.
 
 The graph (:mod:`travlib.plan._graph`): poses on an 18 cm grid with 8 headings;
 edges rotate in place by 45 degrees (turnability) or move to the next grid
@@ -8,34 +8,53 @@ A path's probability is the product of its edges' (Markov assumption).
 Public API
 ----------
 Maps and graph
-    :func:`load_planning_map` (a ``travlib map`` file), :func:`slope_proxy_map`
-    (a geometric stand-in), :class:`GraphConfig`, :class:`PlanningGraph`.
+    :func:`load_planning_map` (a ``travlib map`` file), :func:`planning_map` (the book's
+    cached maps of registered heightmaps), :func:`slope_proxy_map` (a geometric
+    stand-in), :class:`GraphConfig`, :class:`PlanningGraph`.
 Searches (:mod:`travlib.plan._plan`)
     :func:`plan`, :func:`most_probable_path`, :func:`shortest_path`,
     :func:`pareto_front` (BOA*, the complete front), :func:`reachability`,
-    :class:`GoalSearch`, :class:`PlannedPath`, :class:`ParetoFront`, :class:`PlanResult`.
+    :class:`GoalSearch`, :class:`PlannedPath`, :class:`ParetoFront`, :class:`PlanResult`,
+    :func:`select_paths`, :func:`paths_table`.
+Checking plans in simulation (:mod:`travlib.plan._check`, :mod:`travlib.plan._follow`)
+    :class:`CheckConfig`, :func:`check_plans` (cached), :func:`draw_plans`,
+    :func:`run_plans`, :class:`PlanCheck`, :func:`calibration_table`,
+    :func:`wilson_interval`, :class:`FollowConfig`, :class:`PathFollower`,
+    :func:`log_checks` (Rerun recording).
 Plots (:mod:`travlib.plan._plot`)
     :func:`plot_paths`, :func:`plot_tradeoff`, :func:`plot_reachability`,
-    :func:`plot_calibration`.
+    :func:`plot_calibration`, :func:`plot_graph_window`.
 """
 
-from ._graph import HEADINGS, GraphConfig, PlanningGraph
-from ._maps import PlanMap, read_map, slope_proxy_map
-from ._maps import load_map as load_planning_map
-from ._plan import (
-    GoalSearch,
-    ParetoFront,
-    PlannedPath,
-    PlanResult,
-    most_probable_path,
-    pareto_front,
-    plan,
-    reachability,
-    shortest_path,
-)
-from ._plot import plot_calibration, plot_paths, plot_reachability, plot_tradeoff
+import importlib
 
-__all__ = ["HEADINGS", "GoalSearch", "GraphConfig", "ParetoFront", "PlanMap", "PlanResult", "PlannedPath",
-           "PlanningGraph", "load_planning_map", "most_probable_path", "pareto_front", "plan",
-           "plot_calibration", "plot_paths", "plot_reachability", "plot_tradeoff", "reachability",
-           "read_map", "shortest_path", "slope_proxy_map"]
+# Names are imported on first use (PEP 562): ``travlib --help`` (which imports
+# ``travlib.plan.cli``) needs none of them, nor numba, pandas or pybullet.
+_EXPORTS = {
+    "_check": ("CheckConfig", "PlanCheck", "calibration_table", "check_plans", "draw_plans", "run_plans",
+               "wilson_interval"),
+    "_follow": ("FollowConfig", "PathFollower"),
+    "_graph": ("HEADINGS", "GraphConfig", "PlanningGraph"),
+    "_maps": ("MapSource", "PlanMap", "planning_map", "read_map", "slope_proxy_map", "load_planning_map"),
+    "_plan": ("GoalSearch", "ParetoFront", "PlannedPath", "PlanResult", "most_probable_path", "pareto_front",
+              "paths_table", "plan", "reachability", "select_paths", "shortest_path"),
+    "_plot": ("plot_calibration", "plot_graph_window", "plot_paths", "plot_reachability", "plot_tradeoff"),
+    "_rerun": ("log_checks",),
+}
+_MODULE_OF = {name: module for module, names in _EXPORTS.items() for name in names}
+_ALIASES = {"load_planning_map": "load_map"}
+
+__all__ = sorted(_MODULE_OF)
+
+
+def __getattr__(name: str):
+    module = _MODULE_OF.get(name)
+    if module is None:
+        raise AttributeError(f"module 'travlib.plan' has no attribute {name!r}")
+    value = getattr(importlib.import_module(f".{module}", __name__), _ALIASES.get(name, name))
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(__all__))

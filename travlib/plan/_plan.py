@@ -243,3 +243,25 @@ def plan(graph: PlanningGraph, start, goal, pareto: bool = False, max_labels: in
         return PlanResult(start, goal, [unreachable_path("pareto")], pareto=True)
     front = pareto_front(graph, s_node, None, search, max_labels=max_labels)
     return PlanResult(start, goal, front.paths, pareto=True, complete=front.complete)
+
+
+def select_paths(paths: list, n: int = 5) -> list[int]:
+    """Indices of up to ``n`` paths spread evenly along a front (its two ends included)."""
+    if not paths:
+        return []
+    return sorted(set(np.round(np.linspace(0, len(paths) - 1, min(n, len(paths)))).astype(int).tolist()))
+
+
+def paths_table(paths: list, indices=None, labels=None):
+    """A :class:`pandas.DataFrame` of paths: ``path, length_m, probability, edges, turns``."""
+    import pandas as pd
+
+    indices = range(len(paths)) if indices is None else indices
+    rows = []
+    for j, i in enumerate(indices):
+        p = paths[i]
+        turns = int(np.sum(np.all(np.isclose(p.poses[1:, :2], p.poses[:-1, :2]), axis=1)))
+        rows.append({"path": labels[j] if labels is not None else i,
+                     "length_m": round(p.length_m, 2) if p.reachable else None,
+                     "probability": float(p.probability), "edges": len(p.edge_probabilities), "turns": turns})
+    return pd.DataFrame(rows).set_index("path")

@@ -26,7 +26,7 @@ def _relief(ax, heightmap) -> None:
     if heightmap is not None:
         from ..plot import shaded_relief
 
-        ax.imshow(shaded_relief(heightmap), origin="lower", extent=heightmap.extent_m,
+        ax.imshow(shaded_relief(heightmap, cmap="gray"), origin="lower", extent=heightmap.extent_m,
                   interpolation="nearest")
 
 
@@ -35,7 +35,7 @@ def _backdrop(ax, tmap, heightmap=None, alpha: float = 0.55):
     from matplotlib.colors import LinearSegmentedColormap
 
     _relief(ax, heightmap)
-    green = LinearSegmentedColormap.from_list("trav", [(0.45, 0.45, 0.45, 0.0), (0.1, 0.6, 0.15, 1.0)])
+    green = LinearSegmentedColormap.from_list("trav", [(0.5, 0.5, 0.5, 0.0), (0.05, 0.65, 0.1, 1.0)])
     lo = np.asarray(tmap.min_prob())
     extent = _extent(tmap)
     ax.imshow(np.ma.masked_invalid(lo), origin="lower", extent=extent, cmap=green, vmin=0, vmax=1,
@@ -204,4 +204,54 @@ def plot_calibration(table, ax=None, min_count: int = 20, tolerance: float = 0.1
     ax.set_ylabel("observed arrival rate (95 % Wilson interval)")
     ax.legend(loc="upper left", fontsize=8)
     ax.grid(alpha=0.3)
+    return ax
+
+
+def plot_graph_window(graph, tmap, centre_m, half_m: float = 1.0, ax=None, heightmap=None,
+                      edge_heading: int = 1, patch_side_m: float = 1.2):
+    """A window of the planning graph (the paper's figure): nodes, the move edges of one
+    heading coloured by probability, and the patch that gives one edge its probability.
+
+    The edge drawn in blue starts at the node nearest to ``centre_m``; its 1.2 m patch is
+    centred at that node and oriented along the edge.
+    """
+    import matplotlib as mpl
+    from matplotlib.collections import LineCollection
+    from matplotlib.patches import Polygon
+
+    from ._graph import MOVE, STEP_X, STEP_Y
+
+    ax = _axes(ax)
+    _backdrop(ax, tmap, heightmap, alpha=0.35)
+    cx, cy = centre_m
+    xs, ys = graph.cell_xy()
+    jx = np.flatnonzero(np.abs(xs - cx) <= half_m)
+    jy = np.flatnonzero(np.abs(ys - cy) <= half_m)
+    gx, gy = np.meshgrid(xs[jx], ys[jy])
+    ok = graph.node_ok[edge_heading][np.ix_(jy, jx)]
+    ax.plot(gx[ok], gy[ok], ".", color="black", ms=4, label="nodes (8 headings each)")
+    iy, ix = np.meshgrid(jy, jx, indexing="ij")
+    n = graph.node_index(edge_heading, iy.ravel(), ix.ravel())
+    t = graph.succ[n, MOVE]
+    has = t >= 0
+    start = graph.poses(n[has])[:, :2]
+    end = graph.poses(t[has])[:, :2]
+    cmap = mpl.colormaps[PROB_CMAP]
+    ax.add_collection(LineCollection(np.stack([start, end], 1), colors=cmap(graph.edge_prob[n[has], MOVE]),
+                                     lw=2.0))
+    k = int(np.argmin(np.hypot(start[:, 0] - cx, start[:, 1] - cy))) if has.any() else None
+    if k is not None:
+        (x, y), (ex, ey) = start[k], end[k]
+        yaw = np.arctan2(STEP_Y[edge_heading], STEP_X[edge_heading])
+        c, s, h = np.cos(yaw), np.sin(yaw), patch_side_m / 2
+        corners = [(x + c * u - s * v, y + s * u + c * v) for u, v in ((-h, -h), (h, -h), (h, h), (-h, h))]
+        ax.add_patch(Polygon(corners, closed=True, fc=(0.3, 0.6, 1.0, 0.25), ec="tab:blue", lw=1.5,
+                             label=f"{patch_side_m} m patch of the blue edge"))
+        ax.annotate("", xy=(ex, ey), xytext=(x, y),
+                    arrowprops=dict(arrowstyle="-|>", color="tab:blue", lw=2.5))
+        ax.text(x, y - 0.12, f"p = {graph.edge_prob[n[has][k], MOVE]:.2f}", color="tab:blue", fontsize=9,
+                ha="center", va="top")
+    ax.set_xlim(cx - half_m - 0.7, cx + half_m + 0.7)
+    ax.set_ylim(cy - half_m - 0.7, cy + half_m + 0.7)
+    ax.legend(loc="upper left", fontsize=8)
     return ax

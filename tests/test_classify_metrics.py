@@ -1,0 +1,109 @@
+"""travlib.classify metrics: weighted AUC, bootstrap over runs, ECE, temperature, the evaluation table."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from sklearn.metrics import roc_auc_score
+
+from travlib.classify import (
+    PAPER_TABLE_I,
+    bootstrap_ci,
+    evaluate,
+    evaluation_table,
+    expected_calibration_error,
+    fit_temperature,
+    reliability_curve,
+    score,
+    table_i,
+    train_model,
+)
+from travlib.classify._metrics import RankedAUC
+
+
+def test_ranked_auc_equals_sklearn_with_weights_and_ties():
+    rng = np.random.default_rng(0)
+    y = rng.random(3000) < 0.4
+    p = np.round(rng.random(3000) * 0.7 + 0.3 * y, 2)  # many ties
+    w = rng.integers(0, 4, 3000).astype(float)
+    r = RankedAUC(y, p)
+    assert r() == pytest.approx(roc_auc_score(y, p), abs=1e-12)
+    assert r(w) == pytest.approx(roc_auc_score(y, p, sample_weight=w), abs=1e-12)
+    assert RankedAUC(np.ones(5, bool), np.arange(5.0))() is None
+
+
+def grouped_sample(rng, n_runs: int, per_run: int = 40):
+    """Runs with their own offset (correlated samples); positives score higher by 1 on average."""
+    run = np.repeat(np.arange(n_runs), per_run)
+    y = rng.random(n_runs * per_run) < 0.5
+    offset = rng.normal(0, 0.8, n_runs)[run]
+    p = 1 / (1 + np.exp(-(y * 1.0 + offset + rng.normal(0, 1, len(run)) - 0.5)))
+    return y, p, run
+
+
+def test_bootstrap_over_runs_covers_the_true_value():
+    rng = np.random.default_rng(1)
+    y, p, _ = grouped_sample(rng, 20_000, per_run=10)  # the population
+    true_auc, true_acc = roc_auc_score(y, p), np.mean((p > 0.5) == y)
+    covered_auc = covered_acc = 0
+    trials = 40
+    for _ in range(trials):
+        y, p, run = grouped_sample(rng, 40)
+        lo, hi = bootstrap_ci(y, p, run, "auc", n_boot=300, rng=rng)
+        covered_auc += lo <= true_auc <= hi
+        lo, hi = bootstrap_ci(y, p, run, "acc", n_boot=300, rng=rng)
+        covered_acc += lo <= true_acc <= hi
+    assert covered_auc >= 0.85 * trials and covered_acc >= 0.85 * trials
+    # resampling samples instead of runs would ignore the run offsets: intervals too narrow
+    y, p, run = grouped_sample(rng, 40)
+    by_run = bootstrap_ci(y, p, run, "auc", n_boot=300, rng=0)
+    by_sample = bootstrap_ci(y, p, np.arange(len(y)), "auc", n_boot=300, rng=0)
+    assert by_run[1] - by_run[0] > by_sample[1] - by_sample[0]
+
+
+def test_score_single_class_has_no_auc():
+    r = score(np.ones(50, bool), np.linspace(0, 1, 50), np.arange(50) // 10, n_boot=20, rng=0)
+    assert r["auc"] is None and r["auc_ci"] is None and "both classes" in r["auc_note"]
+    assert r["acc"] == pytest.approx(np.mean(np.linspace(0, 1, 50) > 0.5)) and r["n"] == 50 and r["runs"] == 5
+
+
+def test_ece_and_reliability():
+    rng = np.random.default_rng(2)
+    p = rng.random(200_000)
+    y = rng.random(len(p)) < p  # calibrated by construction
+    assert expected_calibration_error(y, p) < 0.01
+    assert expected_calibration_error(y, np.clip(p * 0.5 + 0.5, 0, 1)) > 0.2  # over-confident positives
+    c = reliability_curve(y, p)
+    assert c["count"].sum() == len(p) and np.allclose(c["positive_rate"], c["mean_predicted"], atol=0.01)
+
+
+def test_temperature_recovers_the_true_scale():
+    rng = np.random.default_rng(3)
+    z = rng.normal(0, 3, 100_000)
+    y = rng.random(len(z)) < 1 / (1 + np.exp(-z / 2.5))  # logits 2.5 times too confident
+    assert fit_temperature(z, y) == pytest.approx(2.5, rel=0.05)
+    assert fit_temperature(z, np.ones(len(z), bool)) == 1.0
+
+
+def test_evaluation_table_has_every_dataset(tmp_path):
+    from test_classify_models import write_dataset
+
+    train = write_dataset(tmp_path / "train", seed=1, name="train")
+    sets = [write_dataset(tmp_path / n, seed=i + 5, name=n, n_runs=6)
+            for i, n in enumerate(["evaluation", "quarry"])]
+    sets.append(write_dataset(tmp_path / "single", seed=9, name="single", positive=1.0, n_runs=4))
+    models = {"GEO": train_model("geometric", [train], progress=False, cache=False),
+              "BL": train_model("baseline", [train], progress=False, cache=False)}
+    table = evaluation_table(models, sets, n_boot=50)
+    assert set(table["dataset"]) == {"evaluation", "quarry", "single"}
+    assert set(table["view"]) == {"balanced", "natural"} and set(table["model"]) == {"GEO", "BL"}
+    assert len(table) == 3 * 2 * 2
+    single = table[(table["dataset"] == "single") & (table["view"] == "natural")]
+    assert single["auc"].isna().all() and single["auc_note"].notna().all()
+    wide = table_i(table)
+    assert list(wide.index) == ["evaluation", "quarry", "single"] and "GEO AUC" in wide.columns
+    res = evaluate(models["GEO"], sets, balanced=True, n_boot=50)
+    assert set(res["datasets"]) == {"evaluation", "quarry", "single"} and res["view"] == "balanced"
+    assert {"n", "acc", "auc", "acc_ci", "auc_ci", "ece"} <= set(res["datasets"]["quarry"])
+    assert res["datasets"]["single"]["auc"] is None and res["datasets"]["single"]["auc_note"]
+    assert set(PAPER_TABLE_I) == {"evaluation", "quarry", "sullens", "gravelpit", "eth_asl", "slope", "bars"}

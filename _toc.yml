@@ -7,3 +7,6 @@ parts:
       - file: book/01_terrain
       - file: book/02_simulation
       - file: book/03_labelling
+  - caption: Planning
+    chapters:
+      - file: book/07_planning

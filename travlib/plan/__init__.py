@@ -23,7 +23,7 @@ Checking plans in simulation (:mod:`travlib.plan._check`, :mod:`travlib.plan._fo
     :func:`log_checks` (Rerun recording).
 Plots (:mod:`travlib.plan._plot`)
     :func:`plot_paths`, :func:`plot_tradeoff`, :func:`plot_reachability`,
-    :func:`plot_calibration`, :func:`plot_graph_window`.
+    :func:`plot_calibration`, :func:`plot_edge_calibration`, :func:`plot_graph_window`.
 """
 
 import importlib
@@ -38,7 +38,8 @@ _EXPORTS = {
     "_maps": ("MapSource", "PlanMap", "planning_map", "read_map", "slope_proxy_map", "load_planning_map"),
     "_plan": ("GoalSearch", "ParetoFront", "PlannedPath", "PlanResult", "most_probable_path", "pareto_front",
               "paths_table", "plan", "reachability", "select_paths", "shortest_path"),
-    "_plot": ("plot_calibration", "plot_graph_window", "plot_paths", "plot_reachability", "plot_tradeoff"),
+    "_plot": ("plot_calibration", "plot_edge_calibration", "plot_graph_window", "plot_paths",
+              "plot_reachability", "plot_tradeoff"),
     "_rerun": ("log_checks",),
 }
 _MODULE_OF = {name: module for module, names in _EXPORTS.items() for name in names}

@@ -5,11 +5,13 @@ on the *same heightmap* the traversability map was computed from:
 
 1. :func:`draw_plans` draws start/goal pairs ``min_distance_m`` to ``max_distance_m``
    apart (start: a node whose footprint could rest on the terrain, the simulation's
-   start rule; goal: a known grid position), computes the Pareto front of each pair on
-   a crop of the map around it, and picks *one* path of each front: the one whose
-   probability is nearest to a uniform draw in ``[0, 1]``, so that the predicted
-   probabilities spread over the whole range (the choice depends on the predictions
-   only, never on outcomes, so it does not bias the comparison).
+   start rule; goal: a known grid position, for a fraction ``ahead_fraction`` of the
+   pairs within 30 degrees of the start heading, so that some paths need no turn),
+   computes the Pareto front of each pair on a crop of the map around it, and picks
+   *one* path of each front no longer than ``max_length_m``: the one whose probability
+   is nearest to a uniform draw in ``[0, 1]``, so that the predicted probabilities
+   spread over as much of the range as the map allows (the choice depends on the
+   predictions only, never on outcomes, so it does not bias the comparison).
 2. :func:`run_plans` executes each path from its start node with
    :class:`~travlib.plan._follow.PathFollower` in :func:`travlib.sim.simulate_run`
    (``mode="follow"``), on worker processes (``spawn``); the run may last
@@ -61,6 +63,10 @@ class CheckConfig:
         Seed of the start/goal pairs and of the choice of path on each front.
     min_distance_m, max_distance_m : float
         Straight-line distance between start and goal [m].
+    ahead_fraction : float
+        Fraction of the pairs whose goal lies within 30 degrees of the start heading.
+    max_length_m : float
+        Longest path executed [m] (longer paths of a front are not chosen).
     crop_margin_m : float
         Margin around the pair's bounding box of the map crop the front is computed on [m].
     time_factor, time_margin_s : float
@@ -75,8 +81,10 @@ class CheckConfig:
 
     n_paths: int = 240
     seed: int = 7
-    min_distance_m: float = 1.5
+    min_distance_m: float = 1.0
     max_distance_m: float = 3.5
+    ahead_fraction: float = 0.5
+    max_length_m: float = 6.0
     crop_margin_m: float = 2.5
     time_factor: float = 2.0
     time_margin_s: float = 10.0
@@ -138,7 +146,9 @@ def draw_plans(tmap, heightmap, config: CheckConfig = CheckConfig(), run_config=
         batch = candidates[rng.integers(len(candidates), size=64)]
         ok = batch[_restable(heightmap, batch, run_config)]
         for start in ok:
-            angle = rng.uniform(-math.pi, math.pi)
+            ahead = rng.uniform() < config.ahead_fraction
+            spread = math.pi / 6 if ahead else math.pi
+            angle = (start[2] if ahead else 0.0) + rng.uniform(-spread, spread)
             dist = rng.uniform(config.min_distance_m, config.max_distance_m)
             goal = (start[0] + dist * math.cos(angle), start[1] + dist * math.sin(angle))
             u = rng.uniform()
@@ -156,7 +166,9 @@ def draw_plans(tmap, heightmap, config: CheckConfig = CheckConfig(), run_config=
             front = pareto_front(g, s_node, None, search)
             if not front.paths or not front.complete:
                 continue
-            probs = front.probabilities()
+            probs = np.where(front.lengths_m() <= config.max_length_m, front.probabilities(), np.inf)
+            if not np.isfinite(probs).any():
+                continue
             k = int(np.argmin(np.abs(probs - u)))
             p = front.paths[k]
             turns = int(np.sum(np.all(np.isclose(p.poses[1:, :2], p.poses[:-1, :2]), axis=1)))
@@ -281,7 +293,8 @@ def wilson_interval(k, n, z: float = 1.96) -> tuple[np.ndarray, np.ndarray]:
         den = 1 + z**2 / n
         centre = (p + z**2 / (2 * n)) / den
         half = z * np.sqrt(p * (1 - p) / n + z**2 / (4 * n**2)) / den
-    return np.clip(centre - half, 0, 1), np.clip(centre + half, 0, 1)
+        lo, hi = np.clip(centre - half, 0, 1), np.clip(centre + half, 0, 1)
+        return np.fmin(lo, p), np.fmax(hi, p)              # p itself inside, whatever the rounding
 
 
 def calibration_table(predicted, observed, bins: int = 10, min_count: int = 20,
@@ -341,6 +354,13 @@ class PlanCheck:
                 rows.append((r.check_id, e, "turn" if turn[e] else "move", float(probs[e]),
                              bool(r.arrived or e < last)))
         return pd.DataFrame(rows, columns=["check_id", "edge", "kind", "probability", "succeeded"])
+
+    def failed_edges(self) -> pd.DataFrame:
+        """The edge each failed path failed on: ``check_id, edge, kind, probability, outcome``."""
+        e = self.edge_outcomes()
+        e = e[~e["succeeded"]].drop(columns="succeeded")
+        outcome = self.valid.set_index("check_id")["outcome"]
+        return e.assign(outcome=outcome.reindex(e["check_id"]).to_numpy()).reset_index(drop=True)
 
 
 def map_digest(tmap) -> str:

@@ -53,12 +53,14 @@ def _extent(tmap) -> tuple[float, float, float, float]:
     return (x[0] - dx / 2, x[-1] + dx / 2, y[0] - dy / 2, y[-1] + dy / 2)
 
 
-def draw_start_goal(ax, start, goal, size_m: float = 0.5):
-    """The start pose as an arrow and the goal as a white square."""
+def draw_start_goal(ax, start, goal=None, size_m: float = 0.5):
+    """The start pose as a blue arrow and (if given) the goal as a white square."""
     x, y, yaw = start
     ax.annotate("", xy=(x + size_m * np.cos(yaw), y + size_m * np.sin(yaw)), xytext=(x, y),
                 arrowprops=dict(arrowstyle="-|>", color="royalblue", lw=2.5))
-    ax.plot([goal[0]], [goal[1]], "s", ms=9, mfc="white", mec="black", mew=1.5)
+    ax.plot([x], [y], "o", ms=6, color="royalblue")
+    if goal is not None:
+        ax.plot([goal[0]], [goal[1]], "s", ms=9, mfc="white", mec="black", mew=1.5)
     return ax
 
 
@@ -97,8 +99,9 @@ def plot_paths(tmap, paths, ax=None, heightmap=None, start=None, goal=None, labe
         else:
             ax.plot(xy[:, 0], xy[:, 1], color="black", lw=lw + 1.4, solid_capstyle="round")
             ax.plot(xy[:, 0], xy[:, 1], color=cmap(p.probability), lw=lw, solid_capstyle="round")
-        if labels is not None:
-            ax.annotate(labels[i], xy[len(xy) // 2], fontsize=8, weight="bold",
+        if labels is not None:                   # staggered along the paths so that labels do not pile up
+            at = xy[int((len(xy) - 1) * (i + 1) / (len(paths) + 1))]
+            ax.annotate(labels[i], at, fontsize=8, weight="bold",
                         bbox=dict(boxstyle="round,pad=0.15", fc="white", alpha=0.8))
     if start is not None and goal is not None:
         draw_start_goal(ax, start, goal)
@@ -141,8 +144,8 @@ def plot_tradeoff(paths, ax=None, highlight=None, labels=None):
     return ax
 
 
-def plot_reachability(graph, reach: np.ndarray, ax=None, tmap=None, heightmap=None, start=None,
-                      paths=None, goals=None, markers=("s", "o", "*")):
+def plot_reachability(graph, reach: np.ndarray, ax=None, heightmap=None, start=None,
+                      paths=None, goals=None, goal_labels=None, markers=("s", "o", "*")):
     """The reachability map (blue: surely reachable, grey: not) with optional paths and goals."""
     import matplotlib as mpl
     from matplotlib.colors import LinearSegmentedColormap
@@ -160,12 +163,13 @@ def plot_reachability(graph, reach: np.ndarray, ax=None, tmap=None, heightmap=No
     for i, p in enumerate(paths or []):
         if p.reachable:
             ax.plot(p.poses[:, 0], p.poses[:, 1], color="black", lw=3.6)
+            name = goal_labels[i] if goal_labels is not None else markers[i % len(markers)]
             ax.plot(p.poses[:, 0], p.poses[:, 1], color=cmap(p.probability), lw=2.2,
-                    label=f"{markers[i % len(markers)]}: p = {p.probability:.2f}, {p.length_m:.1f} m")
+                    label=f"{name}: p = {p.probability:.2g}, {p.length_m:.1f} m")
     for i, g in enumerate(goals or []):
         ax.plot([g[0]], [g[1]], markers[i % len(markers)], ms=12, mfc="white", mec="black", mew=1.5)
     if start is not None:
-        draw_start_goal(ax, start, start[:2], size_m=0.6)
+        draw_start_goal(ax, start, size_m=0.6)
     ax.set_xlim(extent[0], extent[1])
     ax.set_ylim(extent[2], extent[3])
     ax.set_aspect("equal")
@@ -249,9 +253,34 @@ def plot_graph_window(graph, tmap, centre_m, half_m: float = 1.0, ax=None, heigh
                              label=f"{patch_side_m} m patch of the blue edge"))
         ax.annotate("", xy=(ex, ey), xytext=(x, y),
                     arrowprops=dict(arrowstyle="-|>", color="tab:blue", lw=2.5))
-        ax.text(x, y - 0.12, f"p = {graph.edge_prob[n[has][k], MOVE]:.2f}", color="tab:blue", fontsize=9,
-                ha="center", va="top")
+        ax.annotate(f"p = {graph.edge_prob[n[has][k], MOVE]:.2f}", (x, y), xytext=(x, y - h - 0.15),
+                    color="tab:blue", fontsize=9, ha="center", va="top",
+                    bbox=dict(boxstyle="round,pad=0.2", fc="white", alpha=0.85))
     ax.set_xlim(cx - half_m - 0.7, cx + half_m + 0.7)
     ax.set_ylim(cy - half_m - 0.7, cy + half_m + 0.7)
+    ax.legend(loc="upper left", fontsize=8)
+    return ax
+
+
+def plot_edge_calibration(edges, ax=None, bins: int = 10):
+    """Observed success of attempted edges against their predicted probability, moves and
+    turns apart (``edges``: :meth:`travlib.plan.PlanCheck.edge_outcomes`)."""
+    from ._check import calibration_table
+
+    ax = _axes(ax)
+    for kind, colour in (("move", "tab:green"), ("turn", "tab:purple")):
+        e = edges[edges["kind"] == kind]
+        if not len(e):
+            continue
+        t = calibration_table(e["probability"], e["succeeded"], bins=bins)
+        t = t[t["paths"] > 0]
+        ax.errorbar(t["mean_predicted"], t["arrived_rate"], yerr=[t["arrived_rate"] - t["ci_low"],
+                    t["ci_high"] - t["arrived_rate"]], fmt="o", color=colour, capsize=3,
+                    label=f"{kind} edges ({len(e)})")
+    ax.plot([0, 1], [0, 1], "--", color="0.5", lw=1)
+    ax.set(xlim=(0, 1), ylim=(-0.02, 1.02), xlabel="predicted edge probability (bin mean)",
+           ylabel="observed success (95 % Wilson interval)")
+    ax.set_aspect("equal")
+    ax.grid(alpha=0.3)
     ax.legend(loc="upper left", fontsize=8)
     return ax

@@ -1,0 +1,116 @@
+"""Checking plans in simulation: the path follower, drawing and executing plans, calibration."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from travlib import Heightmap
+from travlib.plan import (
+    CheckConfig,
+    FollowConfig,
+    PathFollower,
+    PlanCheck,
+    PlanMap,
+    PlanningGraph,
+    calibration_table,
+    draw_plans,
+    log_checks,
+    plan,
+    run_plans,
+    wilson_interval,
+)
+from travlib.plan._follow import path_segments
+
+
+@pytest.fixture
+def flat():
+    return Heightmap(np.zeros((250, 250), dtype=np.float32), 0.02, name="flat")
+
+
+def _flat_map(p=0.9, turn=0.8, side=50):
+    xs = (np.arange(side) + 0.5) * 0.1
+    prob = np.full((8, side, side), p, np.float32)
+    prob[:, :9, :] = prob[:, -9:, :] = prob[:, :, :9] = prob[:, :, -9:] = np.nan   # the 0.85 m margin
+    return PlanMap(prob, 2 * np.pi * np.arange(8) / 8, xs, xs, np.full((side, side), turn, np.float32))
+
+
+def test_path_segments_group_moves_and_rotations():
+    poses = np.array([[0, 0, 0], [0, 0, np.pi / 4], [0.18, 0.18, np.pi / 4], [0.36, 0.36, np.pi / 4],
+                      [0.36, 0.36, 0.0], [0.54, 0.36, 0.0]])
+    segs = path_segments(poses)
+    assert [s[0] for s in segs] == ["turn", "move", "turn", "move"]
+    assert segs[1][1:3] == (1, 2) and segs[1][4] == (0.36, 0.36) and segs[2] == ("turn", 3, 0.0)
+
+
+def test_follower_drives_a_planned_path_on_flat_ground(flat):
+    from travlib.sim import RunConfig, simulate_run, turn_window_s
+
+    g = PlanningGraph.from_map(_flat_map())
+    path = plan(g, (1.5, 1.5, 0.0), (3.2, 2.6)).paths[1]        # the shortest: moves and turns
+    assert len(path_segments(path.poses)) >= 2
+    cfg = RunConfig(max_duration_s=60.0)
+    spec = cfg.robot_spec
+    follower = PathFollower(path.poses, FollowConfig(), spec.track_width_m,
+                            spec.max_wheel_speed_radps * spec.wheel_radius_m, turn_window_s(cfg))
+    res = simulate_run(flat, tuple(path.poses[0]), cfg, mode="follow", controller=follower)
+    end = res.poses[["x_m", "y_m"]].to_numpy()[-1]
+    assert res.end_reason == "done" and follower.outcome == "arrived"
+    assert math.hypot(*(end - path.poses[-1, :2])) <= FollowConfig().goal_tolerance_m
+
+
+def test_follower_reports_a_stuck_robot():
+    f = PathFollower(np.array([[0, 0, 0], [0.18, 0, 0], [0.36, 0, 0]]), FollowConfig(), 0.4, 0.7, 4.1)
+    for k in range(200):                       # the robot never moves
+        if f(np.array([k * 0.05, 0.0, 0.0, 0, 0, 0, 0.0, 0, 0, 0, 0, 0, 0])) is None:
+            break
+    assert f.outcome == "stuck" and k * 0.05 == pytest.approx(FollowConfig().stall_time_s, abs=0.1)
+
+
+def test_wilson_interval_and_calibration_table():
+    lo, hi = wilson_interval(5, 10)
+    assert (round(float(lo), 4), round(float(hi), 4)) == (0.2366, 0.7634)
+    lo, hi = wilson_interval(10, 10)
+    assert float(hi) == 1.0 and float(lo) < 1.0
+    pred = np.r_[np.full(30, 0.15), np.full(25, 0.85), [0.5]]
+    obs = np.r_[np.zeros(24), np.ones(6), np.ones(5), np.zeros(20), [1]].astype(bool)
+    t = calibration_table(pred, obs)
+    assert t["paths"].sum() == 56 and len(t) == 10
+    b1, b8 = t.iloc[1], t.iloc[8]
+    assert b1["paths"] == 30 and b1["arrived_rate"] == pytest.approx(0.2) and b1["within"]
+    assert b8["arrived_rate"] == pytest.approx(0.2) and not b8["within"]
+    assert t.iloc[5]["within"] is None                       # too few paths to judge
+
+
+def test_draw_and_run_plans_and_their_outcomes(flat, tmp_path):
+    tmap = _flat_map()
+    config = CheckConfig(n_paths=2, seed=3, min_distance_m=0.8, max_distance_m=1.2, time_margin_s=5.0)
+    plans = draw_plans(tmap, flat, config)
+    again = draw_plans(tmap, flat, config)
+    assert len(plans) == 2 and np.allclose(plans["predicted"], again["predicted"])
+    for r in plans.itertuples():
+        assert 0 < r.predicted <= 1 and r.length_m <= config.max_length_m
+        assert r.predicted == pytest.approx(np.prod(r.edge_probabilities))
+    done = run_plans(flat, plans, config, workers=1)
+    assert done["arrived"].all() and (done["outcome"] == "arrived").all()
+    check = PlanCheck(done, {})
+    edges = check.edge_outcomes()
+    assert len(edges) == done["n_edges"].sum() and edges["succeeded"].all()
+    assert check.calibration()["paths"].sum() == 2
+    rrd = log_checks(tmp_path / "checks.rrd", flat, done)
+    assert rrd.stat().st_size > 1000
+
+
+def test_edge_outcomes_of_a_failed_path():
+    poses = np.array([[0, 0, 0], [0.18, 0, 0], [0.18, 0, np.pi / 4], [0.36, 0.18, np.pi / 4]])
+    probs = np.array([0.9, 0.5, 0.8])
+    results = pd.DataFrame({"check_id": [0], "poses": [poses], "edge_probabilities": [probs],
+                            "arrived": [False], "edge_reached": [1], "excluded": [False],
+                            "outcome": ["turn_failed"], "predicted": [0.36], "min_edge_probability": [0.5]})
+    e = PlanCheck(results, {}).edge_outcomes()
+    assert e["succeeded"].tolist() == [True, False] and e["kind"].tolist() == ["move", "turn"]
+    f = PlanCheck(results, {}).failed_edges()
+    assert f["probability"].tolist() == [0.5] and f["outcome"].tolist() == ["turn_failed"]

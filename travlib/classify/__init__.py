@@ -15,14 +15,19 @@ Data
     run), :func:`resolve_dataset`.
 Evaluation
     :func:`evaluate` (ACC, AUC with bootstrap intervals over runs, ECE, per dataset),
-    :data:`PAPER_TABLE_I`, :data:`PAPER_TURNABILITY`, :func:`bars_test`; the metrics of
+    :data:`PAPER_TABLE_I`, :data:`PAPER_TURNABILITY`, :func:`bars_test` (the Bars test in
+    simulation), :func:`train_suite` (every model of chapter 4); the metrics of
     :mod:`travlib.classify._metrics` (:func:`score`, :func:`expected_calibration_error`,
     :func:`reliability_curve`, :func:`fit_temperature`).
+Plots
+    :func:`plot_training_curves`, :func:`plot_roc`, :func:`plot_reliability`,
+    :func:`plot_patch_gallery`, :func:`plot_bars_test` (take and return Axes).
 Features
     :func:`hog_features` / :class:`HogConfig`, :func:`geometric_features` /
     :data:`GEOMETRIC_FEATURES`.
 """
 
+from ._bars import bars_test, find_bars
 from ._base import (
     MODEL_KINDS,
     SHIPPED_FILES,
@@ -57,14 +62,17 @@ from ._evaluate import (
 from ._features import GEOMETRIC_FEATURES, GeometryConfig, HogConfig, geometric_features, hog_features
 from ._metrics import bootstrap_ci, expected_calibration_error, fit_temperature, reliability_curve, score
 from ._net import TraversabilityNet
-from ._train import train_model, training_config
+from ._plot import plot_bars_test, plot_patch_gallery, plot_reliability, plot_roc, plot_training_curves
+from ._train import SUITE, train_model, train_suite, training_config
 
 __all__ = ["BaselineConfig", "BaselineModel", "CNNConfig", "CNNModel", "GEOMETRIC_FEATURES",
            "GeometricConfig", "GeometricModel", "GeometryConfig", "HogConfig", "HogForestConfig",
            "HogForestModel", "MODEL_KINDS", "Model", "ModelError", "PAPER_TABLE_I", "PAPER_TURNABILITY",
-           "SHIPPED_FILES", "SplitConfig", "TABLE_I_DATASETS", "TrainingSplit", "TraversabilityNet",
-           "TurnCNNConfig", "TurnCNNModel", "bootstrap_ci", "evaluate", "evaluation_table",
-           "expected_calibration_error", "fit_temperature", "geometric_features", "hog_features",
-           "load_model", "make_model", "make_split", "model_class", "predict_dataset", "reliability_curve",
-           "resolve_dataset", "save_model", "score", "shipped_model", "shipped_model_path", "table_i",
-           "train_model", "training_config"]
+           "SHIPPED_FILES", "SUITE", "SplitConfig", "TABLE_I_DATASETS", "TrainingSplit",
+           "TraversabilityNet", "TurnCNNConfig", "TurnCNNModel", "bars_test", "bootstrap_ci", "evaluate",
+           "evaluation_table", "expected_calibration_error", "find_bars", "fit_temperature",
+           "geometric_features", "hog_features", "load_model", "make_model", "make_split", "model_class",
+           "plot_bars_test", "plot_patch_gallery", "plot_reliability", "plot_roc", "plot_training_curves",
+           "predict_dataset", "reliability_curve", "resolve_dataset", "save_model", "score",
+           "shipped_model", "shipped_model_path", "table_i", "train_model", "train_suite",
+           "training_config"]

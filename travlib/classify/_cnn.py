@@ -159,6 +159,11 @@ class CNNModel(Model):
                 out[a:a + batch_size] = self.net(x).numpy()
         return out
 
+    def raw_proba(self, patches: np.ndarray) -> np.ndarray:
+        """P(positive) before calibration (temperature 1): ``softmax(net(x))[:, 1]``, float64."""
+        z = self.logits(patches).astype(np.float64)
+        return 1.0 / (1.0 + np.exp(-(z[:, 1] - z[:, 0])))
+
     def _predict(self, patches: np.ndarray) -> np.ndarray:
         import torch
 
@@ -174,7 +179,12 @@ class CNNModel(Model):
             out[a:a + batch_size] = self.logits(patchset.patches(rows))
         return out
 
-    def fit(self, split, progress: bool = True) -> CNNModel:
+    def fit(self, split, progress: bool = True, on_epoch=None) -> CNNModel:
+        """Train on ``split`` (module docstring); returns ``self``.
+
+        ``on_epoch(epoch, net, row)``, if given, is called after each epoch with the network (eval
+        mode) and the epoch's history row; returning ``True`` stops training (benchmarks).
+        """
         import torch
         from torch.nn import functional as F
         from tqdm.auto import tqdm
@@ -242,11 +252,12 @@ class CNNModel(Model):
                 else:
                     best = copy.deepcopy(net.state_dict())
                 history.append(row)
+                stop = bool(on_epoch(epoch, net, row)) if on_epoch is not None else False
                 if progress:
                     print(f"{self.kind} epoch {epoch}: " + ", ".join(
                         f"{k} {v:.4f}" for k, v in row.items() if isinstance(v, float) and k != "train_s"),
                         file=sys.stderr)
-                if len(val) and stale >= cfg.patience:
+                if stop or (len(val) and stale >= cfg.patience):
                     break
         finally:
             torch.set_num_threads(threads)

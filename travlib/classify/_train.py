@@ -80,3 +80,23 @@ def train_model(kind: str, datasets, config=None, *, progress: bool = True, cach
     key = {"kind": kind, "format": FORMAT_VERSION, "config": model.config, "datasets": datasets_key(datasets)}
     folder = cached("model", key, build, model_kind=kind)
     return load_model(folder / MODEL_FILE)
+
+
+#: The models of chapter 4 and Table I: display name -> (kind, config changes).
+SUITE = {"CNN": ("cnn", {}), "CNN (paper net)": ("cnn", {"offset_invariant": False}), "FB": ("hog-rf", {}),
+         "GEO": ("geometric", {}), "BL": ("baseline", {})}
+
+
+def train_suite(training, training_turn=None, profile=None, progress: bool = False) -> tuple[dict, dict]:
+    """Train (or load from the cache) every model of :data:`SUITE` on ``training``, and ``turn CNN`` on
+    ``training_turn``: returns ``(models, seconds)`` with each model's training wall time (from its
+    card: the time it took when it was trained, not the cache look-up)."""
+    models, seconds = {}, {}
+    jobs = [(name, kind, changes, training) for name, (kind, changes) in SUITE.items()]
+    if training_turn is not None:
+        jobs.append(("turn CNN", "turn-cnn", {}, training_turn))
+    for name, kind, changes, data in jobs:
+        cfg = training_config(kind, profile, **changes)
+        models[name] = train_model(kind, [data], cfg, progress=progress)
+        seconds[name] = float(models[name].card.get("training_wall_s") or 0.0)
+    return models, seconds

@@ -15,14 +15,15 @@ Measured for the two start/goal pairs of chapter 7 and for ``--pairs`` random pa
 * ``reach_s``: the reachability map from the start (Dijkstra over the whole graph).
 
 Each timing is the best of ``--repeat`` runs (process CPU time and wall time), after a
-warm-up that loads the compiled kernels. The map is :func:`travlib.plan.planning_map`
-(the shipped CNNs, or the geometric stand-in while none is shipped: ``map_source``
-says which).
+warm-up that loads the compiled kernels. The maps are :func:`travlib.plan.planning_map`
+of Quarry: ``shipped`` (the shipped CNNs) and ``proxy`` (the geometric stand-in
+:func:`travlib.plan.slope_proxy_map`, whose many intermediate probabilities give much
+larger fronts); ``--maps`` chooses.
 
 Usage::
 
-    python benchmarks/planning.py                       # 2 chapter pairs + 20 random pairs
-    python benchmarks/planning.py --pairs 50 --json benchmarks/results/planning.json
+    python benchmarks/planning.py                       # both maps, 2 chapter pairs + 20 random pairs
+    python benchmarks/planning.py --maps shipped --pairs 50 --json benchmarks/results/planning.json
 """
 
 from __future__ import annotations
@@ -112,39 +113,39 @@ def main(argv=None) -> int:
     parser.add_argument("--max-distance", type=float, default=25.0)
     parser.add_argument("--repeat", type=int, default=3)
     parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--map", choices=["auto", "shipped", "proxy"], default="auto",
-                        help="the shipped CNNs' map or the geometric stand-in (auto: shipped if any)")
+    parser.add_argument("--maps", nargs="+", choices=["shipped", "proxy"], default=["shipped", "proxy"],
+                        help="the shipped CNNs' map and/or the geometric stand-in")
     parser.add_argument("--json", default=None, help="write the results here")
     args = parser.parse_args(argv)
 
     from travlib.plan import PlanningGraph, planning_map
 
-    tmap, _ = planning_map("quarry", progress=True, source=args.map)
-    (graph, g_cpu, _) = _best(lambda: PlanningGraph.from_map(tmap), 1)
-    graph.reversed()
-    warm = CHAPTER_PAIRS[0]
-    measure_pair(graph, *warm, repeat=1)                  # load the compiled kernels
-    rows = [dict(measure_pair(graph, s, g, args.repeat), kind="chapter") for s, g in CHAPTER_PAIRS]
-    rng = np.random.default_rng(args.seed)
-    for s, g in random_pairs(graph, args.pairs, rng, args.min_distance, args.max_distance):
-        rows.append(dict(measure_pair(graph, s, g, args.repeat), kind="random"))
-        r = rows[-1]
-        if r["reachable"]:
-            print(f"{r['kind']:7s} front {r['front_size']:5d} paths in {r['front_s']:.3f} s "
-                  f"({r['labels']} labels)  reach {r['reach_s']:.3f} s  "
-                  f"p* = {r['most_probable_probability']:.3g}")
-    card = (tmap.cards or {}).get("model") or {}
-    out = {"args": vars(args), "map_source": card.get("kind", "?"),
-           "map_shape": list(np.shape(tmap.prob)),
-           "graph": {"nodes": graph.n_nodes, "existing_nodes": graph.n_existing, "edges": graph.n_edges,
-                     "build_s": round(g_cpu, 4)},
-           "targets": {"front_s": 1.0, "reach_s": 0.5},
-           "summary": summarise(rows, 1.0, 0.5), "chapter_pairs": rows[:2], "pairs": rows[2:],
+    out = {"args": vars(args), "targets": {"front_s": 1.0, "reach_s": 0.5}, "maps": {},
            "machine": {"cpu_count": os.cpu_count(), "platform": platform.platform(),
-                       "python": platform.python_version(), "load_avg": list(os.getloadavg())}}
-    print(json.dumps(out["summary"], indent=1))
-    for r in rows[:2]:
-        print("chapter pair", {k: r.get(k) for k in ("front_size", "front_s", "reach_s", "labels")})
+                       "python": platform.python_version(), "load_avg_start": list(os.getloadavg())}}
+    for source in args.maps:
+        tmap, _ = planning_map("quarry", progress=True, source=source)
+        graph, g_cpu, _ = _best(lambda: PlanningGraph.from_map(tmap), 1)  # noqa: B023 (called at once)
+        graph.reversed()
+        measure_pair(graph, *CHAPTER_PAIRS[0], repeat=1)                         # load the compiled kernels
+        rows = [dict(measure_pair(graph, s, g, args.repeat), kind="chapter") for s, g in CHAPTER_PAIRS]
+        rng = np.random.default_rng(args.seed)
+        for s, g in random_pairs(graph, args.pairs, rng, args.min_distance, args.max_distance):
+            rows.append(dict(measure_pair(graph, s, g, args.repeat), kind="random"))
+            r = rows[-1]
+            if r["reachable"]:
+                print(f"{source:8s} front {r['front_size']:5d} paths in {r['front_s']:.3f} s "
+                      f"({r['labels']} labels)  reach {r['reach_s']:.3f} s  "
+                      f"p* = {r['most_probable_probability']:.3g}")
+        card = (tmap.cards or {}).get("model") or {}
+        out["maps"][source] = {
+            "model": {k: card.get(k) for k in ("kind", "provisional")},
+            "map_shape": list(np.shape(tmap.prob)),
+            "graph": {"nodes": graph.n_nodes, "existing_nodes": graph.n_existing, "edges": graph.n_edges,
+                      "build_s": round(g_cpu, 4)},
+            "summary": summarise(rows, 1.0, 0.5), "chapter_pairs": rows[:2], "pairs": rows[2:]}
+        print(source, json.dumps(out["maps"][source]["summary"], indent=1))
+    out["machine"]["load_avg_end"] = list(os.getloadavg())
     if args.json:
         from travlib.cache import write_json
 

@@ -176,13 +176,19 @@ class ParetoFront:
 
 
 def pareto_front(graph: PlanningGraph, start: int, goal, search: GoalSearch | None = None,
-                 max_labels: int = MAX_LABELS) -> ParetoFront:
+                 max_labels: int = MAX_LABELS, min_probability: float = 0.0) -> ParetoFront:
     """All Pareto-optimal paths of (length, -log probability) from ``start`` to ``goal`` (BOA*).
 
     The heuristics are the exact single-objective distances of :class:`GoalSearch`.
+    ``min_probability > 0`` gives, exactly, the part of the front with at least that
+    probability (the search prunes every label that cannot reach it), which is much
+    cheaper when the shortest paths are astronomically improbable; the default 0 is the
+    complete front.
     """
     s = _goal_search(graph, goal, search)
     bound2 = s.shortest_cost[start] + 1 if s.h_length[start] < INF else INF
+    if min_probability > 0:
+        bound2 = min(bound2, int(math.floor(-math.log(min_probability) / COST_TICK)) + 1)
     sol, node, parent, status, expanded = boa_star(
         graph.succ, graph.c1, graph.c2, s.h_length, s.h_cost, np.int64(start), s.is_target,
         np.int64(max_labels), np.int64(graph.bucket_width), np.int64(bound2))

@@ -4,7 +4,10 @@ Public API
 ----------
 :func:`dense_map` (heightmap, model -> :class:`TraversabilityMap`),
 :func:`load_traversability_map`, :func:`cell_poses` (the pose rule),
-:func:`plot_traversability` (overlay on hill shading), :class:`MappingError`.
+:func:`plot_traversability` (overlay on hill shading), :class:`MappingError`;
+:func:`real_map` (cached maps of the registered real heightmaps),
+:func:`dataset_agreement` (a map against the simulated outcomes on its heightmap),
+:func:`directional_slope`, :func:`roughness`, :func:`binned_mean`, :func:`turn_prob_at`.
 Command: ``travlib map`` (:mod:`travlib.mapping.cli`).
 
 What a map holds
@@ -54,6 +57,8 @@ from ._dense import MappingError
 from ._map import TraversabilityMap, dense_map, load_traversability_map
 from ._plot import plot_traversability
 from ._poses import cell_poses
+from ._real import binned_mean, dataset_agreement, directional_slope, real_map, roughness, turn_prob_at
 
-__all__ = ["MappingError", "TraversabilityMap", "cell_poses", "dense_map", "load_traversability_map",
-           "plot_traversability"]
+__all__ = ["MappingError", "TraversabilityMap", "binned_mean", "cell_poses", "dataset_agreement", "dense_map",
+           "directional_slope", "load_traversability_map", "plot_traversability", "real_map", "roughness",
+           "turn_prob_at"]

@@ -267,7 +267,7 @@ def shared_maps(hm, engine, orientations: int, x_m, y_m, pixel_m: float, *, tile
                 scheduler=None, threads: int | None = None, progress: bool = False,
                 desc: str = "map") -> np.ndarray:
     """``(K, R, C)`` float32 probabilities by the shared path (NaN where unknown)."""
-    from tqdm.auto import tqdm
+    from tqdm import tqdm  # text bar on stderr, also inside notebooks
 
     n_cells = len(y_m) * len(x_m)
     out = np.full((orientations, n_cells), np.nan, np.float32)
@@ -298,7 +298,7 @@ def shared_maps(hm, engine, orientations: int, x_m, y_m, pixel_m: float, *, tile
 def per_patch_maps(hm, model, orientations: int, x_m, y_m, pixel_m: float, *, batch: int = 4096,
                    progress: bool = False, desc: str = "map (per patch)") -> np.ndarray:
     """``(K, R, C)`` float32 probabilities by extracting every patch (NaN where unknown)."""
-    from tqdm.auto import tqdm
+    from tqdm import tqdm  # text bar on stderr, also inside notebooks
 
     from ._poses import cell_poses, inside_map, lattice_index
 

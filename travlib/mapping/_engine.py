@@ -39,6 +39,8 @@ times there, waiting for descheduled threads at every barrier).
 
 from __future__ import annotations
 
+import threading
+
 import numba
 import numpy as np
 
@@ -76,6 +78,32 @@ def _conv3x3_relu(x, w, b, out):  # pragma: no cover - compiled
 
 
 @numba.njit(fastmath=True, cache=True, nogil=True)
+def _conv3x3_relu_last(x, w, b, out):  # pragma: no cover - compiled
+    """:func:`_conv3x3_relu` writing channels-last ``out[y, x, co]`` (one row at a time)."""
+    co_n, ci_n = w.shape[0], w.shape[1]
+    h2, w2 = out.shape[0], out.shape[1]
+    acc = np.empty((co_n, w2), np.float32)
+    for y in range(h2):
+        for co in range(co_n):
+            a = acc[co]
+            bias = b[co]
+            for xx in range(w2):
+                a[xx] = bias
+            for ci in range(ci_n):
+                for dy in range(3):
+                    row = x[ci, y + dy]
+                    k0 = w[co, ci, dy, 0]
+                    k1 = w[co, ci, dy, 1]
+                    k2 = w[co, ci, dy, 2]
+                    for xx in range(w2):
+                        a[xx] += k0 * row[xx] + k1 * row[xx + 1] + k2 * row[xx + 2]
+        o = out[y]
+        for xx in range(w2):
+            for co in range(co_n):
+                o[xx, co] = max(acc[co, xx], 0.0)
+
+
+@numba.njit(fastmath=True, cache=True, nogil=True)
 def _pool_phases(x, out):  # pragma: no cover - compiled
     """2 x 2 max pooling of ``x`` (C, H, W) in the four phases: ``out[2 * py + px, c, k, m]``.
 
@@ -86,24 +114,24 @@ def _pool_phases(x, out):  # pragma: no cover - compiled
     h, w = x.shape[1], x.shape[2]
     hp, wp = out.shape[2], out.shape[3]
     t = np.empty(w, np.float32)
-    for ph in range(4):
-        py = ph // 2
-        px = ph % 2
-        mv = min(wp, (w - px) // 2)
+    for py in range(2):
         for c in range(c_n):
             for k in range(hp):
-                o = out[ph, c, k]
                 if py + 2 * k + 1 >= h:
-                    o[:] = 0.0
+                    out[2 * py, c, k] = 0.0
+                    out[2 * py + 1, c, k] = 0.0
                     continue
                 r0 = x[c, py + 2 * k]
                 r1 = x[c, py + 2 * k + 1]
-                for j in range(w):
+                for j in range(w):  # the max over the two rows, shared by both column phases
                     t[j] = max(r0[j], r1[j])
-                for m in range(mv):
-                    o[m] = max(t[px + 2 * m], t[px + 2 * m + 1])
-                for m in range(mv, wp):
-                    o[m] = 0.0
+                for px in range(2):
+                    o = out[2 * py + px, c, k]
+                    mv = min(wp, (w - px) // 2)
+                    for m in range(mv):
+                        o[m] = max(t[px + 2 * m], t[px + 2 * m + 1])
+                    for m in range(mv, wp):
+                        o[m] = 0.0
 
 
 @numba.njit(cache=True, nogil=True)
@@ -117,12 +145,8 @@ def _gather(feat, c_n, phase, row, col, out):  # pragma: no cover - compiled
     seg = f * c_n
     for n in range(out.shape[0]):
         ph, r0, a = phase[n], row[n], col[n] * c_n
-        for i in range(f):
-            src = feat[ph, r0 + i]
-            dst = out[n]
-            b = i * seg
-            for q in range(seg):
-                dst[b + q] = src[a + q]
+        for i in range(f):  # slice copies: about twice as fast as an element loop here
+            out[n, i * seg:(i + 1) * seg] = feat[ph, r0 + i, a:a + seg]
 
 
 # ------------------------------------------------------------------ geometry
@@ -180,27 +204,47 @@ class SharedCNN:
         self.head_b = float((b_fc2[1] - b_fc2[0]) / float(temperature))
         self.temperature = float(temperature)
 
+    # ---------------------------------------------------------------- buffers
+    def __getstate__(self):
+        state = dict(self.__dict__)
+        state.pop("_tls", None)  # per-thread buffers stay with their process
+        return state
+
+    def _buffer(self, name: str, shape: tuple[int, ...]) -> np.ndarray:
+        """A float32 array of ``shape`` reused by this thread's later calls.
+
+        Fresh arrays of tens of MB cost page faults that took half the time of the
+        convolutions; each thread keeps its own, so threads never share one.
+        """
+        tls = self.__dict__.setdefault("_tls", threading.local())
+        buffers = tls.__dict__.setdefault("buffers", {})
+        n = int(np.prod(shape))
+        buf = buffers.get(name)
+        if buf is None or buf.size < n:
+            buf = buffers[name] = np.empty(n + n // 8, np.float32)
+        return buf[:n].reshape(shape)
+
     # ---------------------------------------------------------------- layers
     def features(self, image: np.ndarray) -> np.ndarray:
         """conv3 outputs of the four pooling phases, channels-last ``(4, hp - 2, wp - 2, 5)`` float32.
 
-        ``image`` is ``(H, W)`` float32 without NaN; every window of it lies inside.
+        ``image`` is ``(H, W)`` float32 without NaN; every window of it lies inside. The
+        result lives in a buffer of this thread that the next call overwrites.
         """
         h, w = image.shape
-        x = np.ascontiguousarray(image, dtype=np.float32)[None]
-        c1 = np.empty((self.w1.shape[0], h - 2, w - 2), np.float32)
+        x = self._buffer("image", (1, h, w))
+        np.copyto(x[0], image)
+        c1 = self._buffer("conv1", (self.w1.shape[0], h - 2, w - 2))
         _conv3x3_relu(x, self.w1, self.b1, c1)
-        c2 = np.empty((self.w2.shape[0], h - 4, w - 4), np.float32)
+        c2 = self._buffer("conv2", (self.w2.shape[0], h - 4, w - 4))
         _conv3x3_relu(c1, self.w2, self.b2, c2)
-        del c1
         hp, wp = (h - 4) // 2, (w - 4) // 2  # rows and columns of phase 0 (phase 1 may have one fewer)
-        pooled = np.empty((4, c2.shape[0], hp, wp), np.float32)
+        pooled = self._buffer("pooled", (4, c2.shape[0], hp, wp))
         _pool_phases(c2, pooled)
-        del c2
-        feat = np.empty((4, self.w3.shape[0], hp - 2, wp - 2), np.float32)
+        feat = self._buffer("features", (4, hp - 2, wp - 2, self.w3.shape[0]))
         for ph in range(4):
-            _conv3x3_relu(pooled[ph], self.w3, self.b3, feat[ph])
-        return np.ascontiguousarray(feat.transpose(0, 2, 3, 1))
+            _conv3x3_relu_last(pooled[ph], self.w3, self.b3, feat[ph])
+        return feat
 
     def head(self, feat: np.ndarray, rows: np.ndarray, cols: np.ndarray) -> np.ndarray:
         """Probabilities of the windows with corners ``(rows, cols)`` from :meth:`features`."""
@@ -208,7 +252,7 @@ class SharedCNN:
         out = np.empty(n, np.float64)
         phase = ((rows % 2) * 2 + cols % 2).astype(np.int64)
         prow, pcol = (rows // 2).astype(np.int64), (cols // 2).astype(np.int64)
-        buf = np.empty((min(n, GEMM_BATCH), self.fc1_t.shape[0]), np.float32)
+        buf = self._buffer("gathered", (min(n, GEMM_BATCH), self.fc1_t.shape[0]))
         c = feat.shape[3]
         flat = feat.reshape(feat.shape[0], feat.shape[1], -1)
         for a in range(0, n, GEMM_BATCH):
@@ -229,7 +273,7 @@ class SharedCNN:
         if len(rows) == 0:
             return np.empty(0, np.float64)
         rr, cc = rotated_corners(rows, cols, image.shape, r)
-        return self.head(self.features(np.rot90(image, r)), rr, cc)
+        return self.head(self.features(np.rot90(image, r)), rr, cc)  # rot90: a view, copied once
 
     def windows(self, image: np.ndarray, rows: np.ndarray, cols: np.ndarray,
                 rotations=(0,)) -> np.ndarray:

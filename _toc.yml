@@ -7,6 +7,10 @@ parts:
       - file: book/01_terrain
       - file: book/02_simulation
       - file: book/03_labelling
+  - caption: Maps
+    chapters:
+      - file: book/05_real_maps
+      - file: book/06_cost
   - caption: Planning
     chapters:
       - file: book/07_planning

@@ -1,0 +1,164 @@
+"""Maps of the registered real heightmaps (cached), and how they compare with simulated outcomes.
+
+:func:`real_map` computes (once) and caches the dense map of a registered heightmap
+with the shipped models; the cache key holds the models' card hashes, so a new
+shipped model gives a new map. :func:`dataset_agreement` looks the map up at the
+poses of a real-map dataset (the robot simulated on that same heightmap) and
+scores it against the simulated labels, beside the model evaluated on the
+dataset's own patches (the exact poses). :func:`directional_slope` and
+:func:`roughness` give the terrain quantities chapter 5 bins the maps by.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..heightmap import Heightmap
+from ._map import TraversabilityMap, dense_map, load_traversability_map
+
+#: Version of the map computation; part of the cache key.
+ENGINE_VERSION = 1
+
+
+@dataclass(frozen=True)
+class RealMapSpec:
+    """Cache key of :func:`real_map`.
+
+    Attributes
+    ----------
+    heightmap : str
+        Registered map name (:data:`travlib.maps.REAL_MAPS`).
+    orientations : int
+    stride_m : float
+    turn_orientations : int
+    model, turn_model : str
+        Config hashes of the models' cards.
+    engine : int
+        :data:`ENGINE_VERSION`.
+    seed : int
+        Unused (maps are deterministic); kept for the cache's convention.
+    """
+
+    heightmap: str
+    orientations: int = 32
+    stride_m: float = 0.1  # [m]
+    turn_orientations: int = 8
+    model: str = ""
+    turn_model: str = ""
+    engine: int = ENGINE_VERSION
+    seed: int = 0
+
+
+def real_map(name: str, orientations: int = 32, stride_m: float = 0.1, *, model=None, turn_model=None,
+             progress: bool = False) -> tuple[TraversabilityMap, Heightmap]:
+    """``(map, heightmap)`` of the registered heightmap ``name``, cached (kind ``traversability_maps``).
+
+    ``model`` / ``turn_model``: models (default: the shipped ``cnn`` and ``turn-cnn``).
+    """
+    from ..cache import cached
+    from ..config import config_hash
+    from ..maps import load_map
+    from ._dense import resolve_model
+
+    hm = load_map(name)
+    model = resolve_model(model, "cnn")
+    turn = resolve_model(turn_model, "turn-cnn")
+    spec = RealMapSpec(name, int(orientations), float(stride_m), 8, config_hash(model.card),
+                       config_hash(turn.card))
+
+    def build(folder):
+        dense_map(hm, model, turn, orientations, stride_m, progress=progress).save(folder / "map.npz")
+
+    folder = cached("traversability_maps", spec, build, heightmap=name)
+    return load_traversability_map(folder / "map.npz"), hm
+
+
+def turn_prob_at(tmap: TraversabilityMap, x_m, y_m, yaw_rad) -> np.ndarray:
+    """P(turnable) of the cell containing ``(x, y)`` facing the nearest turn heading (NaN outside)."""
+    r, c, inside = tmap.cell_index(x_m, y_m)
+    kt = len(tmap.turn_yaw_rad)
+    k = np.round(np.mod(np.asarray(yaw_rad, float), 2 * np.pi) / (2 * np.pi / kt)).astype(np.int64) % kt
+    return np.where(inside, tmap.turn_prob_oriented[k, r, c].astype(np.float64), np.nan)
+
+
+def dataset_agreement(tmap: TraversabilityMap, ds, model=None, n_boot: int = 200, rng=0):
+    """The map against a dataset simulated on the same heightmap.
+
+    Returns ``(samples, scores)``: ``samples`` a DataFrame with the pose, the simulated
+    label, ``p_map`` (the map looked up at the cell and nearest heading of the pose;
+    turnability maps for a ``turnable`` dataset) and ``p_patch`` (the model on the
+    dataset's own patch, i.e. at the exact pose); ``scores`` a dict ``{"map": ...,
+    "patch": ...}`` of :func:`travlib.classify.score` (ACC, AUC with bootstrap
+    intervals over runs, ECE) on the samples where the map is known.
+    """
+    from ..classify import score
+    from ._dense import resolve_model
+
+    turn = ds.meta.get("label_kind") == "turnable"
+    s = ds.samples
+    x, y, yaw = s.x_m.to_numpy(), s.y_m.to_numpy(), s.yaw_rad.to_numpy()
+    p_map = turn_prob_at(tmap, x, y, yaw) if turn else tmap.prob_at(x, y, yaw)
+    model = resolve_model(model, "turn-cnn" if turn else "cnn")
+    p_patch = model.predict_proba(ds.patches)
+    out = s[["run_id", "x_m", "y_m", "yaw_rad"]].copy()
+    out["label"] = ds.labels
+    out["p_map"] = p_map
+    out["p_patch"] = p_patch
+    known = np.isfinite(p_map)
+    k = out[known]
+    scores = {name: score(k.label.to_numpy(), k[col].to_numpy(), k.run_id.to_numpy(), n_boot=n_boot, rng=rng)
+              for name, col in (("map", "p_map"), ("patch", "p_patch"))}
+    scores["known_fraction"] = float(known.mean())
+    return out, scores
+
+
+def _smoothed(hm: Heightmap, sigma_m: float) -> np.ndarray:
+    from ..maps import smooth_nan
+
+    return smooth_nan(hm.heights_m, max(sigma_m / hm.resolution_m, 0.0))
+
+
+def directional_slope(hm: Heightmap, tmap: TraversabilityMap, sigma_m: float = 0.3) -> np.ndarray:
+    """``(K, R, C)`` slope [rise / run] along each heading at the cell centres (uphill > 0).
+
+    The heights are smoothed by a Gaussian of ``sigma_m`` [m] first (a slope at the
+    scale of the robot, not of single cells).
+    """
+    z = _smoothed(hm, sigma_m)
+    gy, gx = np.gradient(z.astype(np.float64), hm.resolution_m)
+    r = np.clip(np.floor(tmap.y_m / hm.resolution_m).astype(int), 0, hm.shape[0] - 1)
+    c = np.clip(np.floor(tmap.x_m / hm.resolution_m).astype(int), 0, hm.shape[1] - 1)
+    gx, gy = gx[np.ix_(r, c)], gy[np.ix_(r, c)]
+    yaw = np.asarray(tmap.yaw_rad)[:, None, None]
+    return np.cos(yaw) * gx[None] + np.sin(yaw) * gy[None]
+
+
+def roughness(hm: Heightmap, tmap: TraversabilityMap, window_m: float = 0.6,
+              sigma_m: float = 0.3) -> np.ndarray:
+    """``(R, C)`` roughness [m]: RMS of the heights minus their ``sigma_m`` smoothing, over ``window_m``."""
+    from scipy.ndimage import uniform_filter
+
+    z = hm.heights_m.astype(np.float64)
+    d = np.nan_to_num(z - _smoothed(hm, sigma_m))
+    n = max(int(round(window_m / hm.resolution_m)), 1)
+    rms = np.sqrt(np.maximum(uniform_filter(d * d, n, mode="nearest"), 0.0))  # running sums: tiny negatives
+    rms[~np.isfinite(z)] = np.nan
+    r = np.clip(np.floor(tmap.y_m / hm.resolution_m).astype(int), 0, hm.shape[0] - 1)
+    c = np.clip(np.floor(tmap.x_m / hm.resolution_m).astype(int), 0, hm.shape[1] - 1)
+    return rms[np.ix_(r, c)]
+
+
+def binned_mean(x: np.ndarray, p: np.ndarray, edges: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(centres, mean p, count)`` of ``p`` in bins of ``x`` (NaN entries ignored)."""
+    x, p = np.ravel(x), np.ravel(p)
+    ok = np.isfinite(x) & np.isfinite(p)
+    idx = np.digitize(x[ok], edges) - 1
+    n = len(edges) - 1
+    inside = (idx >= 0) & (idx < n)
+    count = np.bincount(idx[inside], minlength=n)
+    total = np.bincount(idx[inside], weights=p[ok][inside], minlength=n)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        mean = total / count
+    return 0.5 * (edges[1:] + edges[:-1]), mean, count

@@ -134,3 +134,16 @@ def test_reachability_equals_single_source_search_on_neg_log_probability():
     expected = np.where(g.node_ok.any(axis=0), np.exp(-d), np.nan)
     assert np.allclose(reach, expected, rtol=1e-6, equal_nan=True)
     assert reach[2, 2] == 1.0 and np.nanmin(reach) >= 0
+
+
+def test_a_probability_floor_keeps_exactly_the_part_of_the_front_above_it():
+    rng = np.random.default_rng(8)
+    move = rng.choice([0.2, 0.5, 0.9, 0.999], size=(8, 12, 12))
+    g = PlanningGraph.from_map(grid_map(move, rng.uniform(0.7, 1.0, (12, 12))))
+    start, goals = g.start_node(0.09, 0.09, 0.0), g.goal_nodes(0.09 + 11 * 0.18, 0.09 + 9 * 0.18)
+    full = pareto_front(g, start, goals)
+    floor = float(np.median(full.probabilities()))
+    part = pareto_front(g, start, goals, min_probability=floor)
+    kept = [(p.length_m, p.probability) for p in full.paths if p.probability >= floor]
+    assert len(full.paths) >= 3 and len(full.paths) > len(part.paths) > 0
+    assert np.allclose([(p.length_m, p.probability) for p in part.paths], kept)

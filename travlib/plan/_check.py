@@ -251,7 +251,7 @@ def run_plans(heightmap, plans: pd.DataFrame, config: CheckConfig, workers: int 
     themselves instead of receiving a copy. The results do not depend on ``workers``.
     Returns ``plans`` with the columns of :func:`execute_plan` added.
     """
-    from tqdm import tqdm                       # not tqdm.auto: no widget in a notebook
+    from tqdm import tqdm  # not tqdm.auto: no widget in a notebook
 
     items = list(zip(plans["check_id"].astype(int), plans["poses"], strict=True))
     results: dict[int, dict] = {}

@@ -20,8 +20,8 @@ Searches
     exact single-objective distances to the targets (:func:`dijkstra_lex` on
     the reversed graph), which are consistent.
 
-Priority queues are binary heaps of ``(key1, key2, value)`` int64 triples
-ordered lexicographically; Dijkstra uses lazy deletion.
+Priority queues are binary heaps of ``(key1, key2, value, node)`` int64 rows ordered
+lexicographically by the two keys; Dijkstra uses lazy deletion.
 """
 
 from __future__ import annotations
@@ -37,145 +37,6 @@ INF = np.int64(2**62)
 @numba.njit(inline="always", cache=True)
 def _less(a1, a2, b1, b2):
     return a1 < b1 or (a1 == b1 and a2 < b2)
-
-
-@numba.njit(cache=True)
-def _push(k1, k2, val, size, x1, x2, v):
-    """Push ``(x1, x2, v)`` on the heap held in ``k1, k2, val[:size]``; returns the new size.
-
-    The arrays must have room for one more element.
-    """
-    i = size
-    while i > 0:
-        p = (i - 1) >> 1
-        if _less(x1, x2, k1[p], k2[p]):
-            k1[i] = k1[p]
-            k2[i] = k2[p]
-            val[i] = val[p]
-            i = p
-        else:
-            break
-    k1[i] = x1
-    k2[i] = x2
-    val[i] = v
-    return size + 1
-
-
-@numba.njit(cache=True)
-def _pop(k1, k2, val, size):
-    """Remove the smallest element; returns ``(key1, key2, value, new size)``."""
-    r1, r2, rv = k1[0], k2[0], val[0]
-    size -= 1
-    x1, x2, v = k1[size], k2[size], val[size]
-    i = 0
-    while True:
-        c = 2 * i + 1
-        if c >= size:
-            break
-        if c + 1 < size and _less(k1[c + 1], k2[c + 1], k1[c], k2[c]):
-            c += 1
-        if _less(k1[c], k2[c], x1, x2):
-            k1[i] = k1[c]
-            k2[i] = k2[c]
-            val[i] = val[c]
-            i = c
-        else:
-            break
-    if size > 0:
-        k1[i] = x1
-        k2[i] = x2
-        val[i] = v
-    return r1, r2, rv, size
-
-
-@numba.njit(cache=True)
-def _grow(a, n):
-    out = np.empty(n, dtype=a.dtype)
-    out[:a.shape[0]] = a
-    return out
-
-
-# ---------------------------------------------------------------------- Dijkstra
-@numba.njit(cache=True, nogil=True)
-def dijkstra_lex(succ, c1, c2, sources, is_target, stop_at_target):
-    """Dijkstra minimising ``(c1, c2)`` lexicographically from ``sources``.
-
-    Parameters
-    ----------
-    succ, c1, c2 : (N, D) int64
-        The graph (``succ = -1``: no edge).
-    sources : (S,) int64
-        Start nodes, all at distance ``(0, 0)``.
-    is_target : (N,) bool
-        Target nodes (used only when ``stop_at_target``).
-    stop_at_target : bool
-        Stop when the first target is settled (its distance is then final).
-
-    Returns
-    -------
-    d1, d2 : (N,) int64
-        Lexicographically smallest ``(c1, c2)`` from the sources (``INF``: not reached,
-        or not settled before the stop).
-    parent : (N,) int64
-        Predecessor on that path (``-1`` at a source or an unreached node).
-    reached : int64
-        The target settled first (``-1``: none, or ``stop_at_target`` false).
-    """
-    n_nodes, deg = succ.shape
-    d1 = np.full(n_nodes, INF, dtype=np.int64)
-    d2 = np.full(n_nodes, INF, dtype=np.int64)
-    parent = np.full(n_nodes, -1, dtype=np.int64)
-    done = np.zeros(n_nodes, dtype=np.bool_)
-    cap = n_nodes * deg + sources.shape[0] + 1
-    k1 = np.empty(cap, dtype=np.int64)
-    k2 = np.empty(cap, dtype=np.int64)
-    val = np.empty(cap, dtype=np.int64)
-    size = 0
-    for s in sources:
-        if d1[s] != 0 or d2[s] != 0:
-            d1[s] = 0
-            d2[s] = 0
-            size = _push(k1, k2, val, size, 0, 0, s)
-    reached = -1
-    while size > 0:
-        g1, g2, u, size = _pop(k1, k2, val, size)
-        if done[u] or g1 != d1[u] or g2 != d2[u]:
-            continue
-        done[u] = True
-        if stop_at_target and is_target[u]:
-            reached = u
-            break
-        for j in range(deg):
-            v = succ[u, j]
-            if v < 0 or done[v]:
-                continue
-            n1 = g1 + c1[u, j]
-            n2 = g2 + c2[u, j]
-            if _less(n1, n2, d1[v], d2[v]):
-                d1[v] = n1
-                d2[v] = n2
-                parent[v] = u
-                size = _push(k1, k2, val, size, n1, n2, v)
-    if stop_at_target and reached < 0:
-        return d1, d2, parent, np.int64(-1)
-    if stop_at_target:
-        for i in range(n_nodes):      # only settled distances are final
-            if not done[i]:
-                d1[i] = INF
-                d2[i] = INF
-    return d1, d2, parent, np.int64(reached)
-
-
-# -------------------------------------------------------------------------- BOA*
-#: Entries per chunk of a bucket of the Pareto search's open list.
-_CHUNK = 64
-
-
-@numba.njit(cache=True)
-def _grow_rows(a, n):
-    out = np.empty((n,) + a.shape[1:], dtype=a.dtype)
-    out[:a.shape[0]] = a
-    return out
 
 
 @numba.njit(inline="always", cache=True)
@@ -220,6 +81,93 @@ def _hpop(hp, size):
         hp[i, 2] = xl
         hp[i, 3] = xn
     return r1, r2, rl, rn, size
+
+
+@numba.njit(cache=True)
+def _grow(a, n):
+    out = np.empty(n, dtype=a.dtype)
+    out[:a.shape[0]] = a
+    return out
+
+
+# ---------------------------------------------------------------------- Dijkstra
+@numba.njit(cache=True, nogil=True)
+def dijkstra_lex(succ, c1, c2, sources, is_target, stop_at_target):
+    """Dijkstra minimising ``(c1, c2)`` lexicographically from ``sources``.
+
+    Parameters
+    ----------
+    succ, c1, c2 : (N, D) int64
+        The graph (``succ = -1``: no edge).
+    sources : (S,) int64
+        Start nodes, all at distance ``(0, 0)``.
+    is_target : (N,) bool
+        Target nodes (used only when ``stop_at_target``).
+    stop_at_target : bool
+        Stop when the first target is settled (its distance is then final).
+
+    Returns
+    -------
+    d1, d2 : (N,) int64
+        Lexicographically smallest ``(c1, c2)`` from the sources (``INF``: not reached,
+        or not settled before the stop).
+    parent : (N,) int64
+        Predecessor on that path (``-1`` at a source or an unreached node).
+    reached : int64
+        The target settled first (``-1``: none, or ``stop_at_target`` false).
+    """
+    n_nodes, deg = succ.shape
+    d1 = np.full(n_nodes, INF, dtype=np.int64)
+    d2 = np.full(n_nodes, INF, dtype=np.int64)
+    parent = np.full(n_nodes, -1, dtype=np.int64)
+    done = np.zeros(n_nodes, dtype=np.bool_)
+    hp = np.empty((n_nodes * deg + sources.shape[0] + 1, 4), dtype=np.int64)  # a row per push
+    size = 0
+    for s in sources:
+        if d1[s] != 0 or d2[s] != 0:
+            d1[s] = 0
+            d2[s] = 0
+            size = _hpush(hp, size, 0, 0, s, 0)
+    reached = -1
+    while size > 0:
+        g1, g2, u, _, size = _hpop(hp, size)
+        if done[u] or g1 != d1[u] or g2 != d2[u]:
+            continue
+        done[u] = True
+        if stop_at_target and is_target[u]:
+            reached = u
+            break
+        for j in range(deg):
+            v = succ[u, j]
+            if v < 0 or done[v]:
+                continue
+            n1 = g1 + c1[u, j]
+            n2 = g2 + c2[u, j]
+            if _less(n1, n2, d1[v], d2[v]):
+                d1[v] = n1
+                d2[v] = n2
+                parent[v] = u
+                size = _hpush(hp, size, n1, n2, v, 0)
+    if stop_at_target and reached < 0:
+        return d1, d2, parent, np.int64(-1)
+    if stop_at_target:
+        for i in range(n_nodes):      # only settled distances are final
+            if not done[i]:
+                d1[i] = INF
+                d2[i] = INF
+    return d1, d2, parent, np.int64(reached)
+
+
+# -------------------------------------------------------------------------- BOA*
+#: Entries per chunk of a bucket of the Pareto search's open list.
+_CHUNK = 64
+
+
+@numba.njit(cache=True)
+def _grow_rows(a, n):
+    out = np.empty((n,) + a.shape[1:], dtype=a.dtype)
+    out[:a.shape[0]] = a
+    return out
 
 
 @numba.njit(cache=True, nogil=True)

@@ -7,7 +7,11 @@
 Every output is checked for writability before the (long) computation and
 written atomically, so a failure leaves no partial file. With ``--json`` one
 line ``{"cells", "orientations", "known_fraction", "seconds", "ms_per_m2",
-"out", ...}`` is printed.
+"out", "method", "turn"}`` is printed: ``cells`` = rows x columns,
+``known_fraction`` = cells known in every heading, ``seconds`` = the whole map
+(traversability and turnability), ``ms_per_m2`` = that time per square metre of
+the grid (``cells x stride^2``; benchmarks/dense_maps.py reports per square
+metre of evaluated patches instead).
 """
 
 from __future__ import annotations

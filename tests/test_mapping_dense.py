@@ -141,10 +141,13 @@ def test_dask_same_as_local(model):
     hm = rough_map(0.02, side_m=3.0)
     local = dense_map(hm, model, False, 4, 0.1, tile_px=100)
     with LocalCluster(n_workers=1, threads_per_worker=2, processes=False,
-                      dashboard_address=None) as cluster, Client(cluster) as client:
-        remote = dense_map(hm, model, False, 4, 0.1, tile_px=100, scheduler=client)
-    assert np.array_equal(np.isfinite(local.prob), np.isfinite(remote.prob))
-    assert np.nanmax(np.abs(local.prob - remote.prob)) < 1e-6
+                      dashboard_address=None) as cluster:
+        with Client(cluster) as client:
+            remote = dense_map(hm, model, False, 4, 0.1, tile_px=100, scheduler=client)
+        by_address = dense_map(hm, model, False, 4, 0.1, tile_px=100, scheduler=cluster.scheduler_address)
+    for other in (remote, by_address):
+        assert np.array_equal(np.isfinite(local.prob), np.isfinite(other.prob))
+        assert np.nanmax(np.abs(local.prob - other.prob)) < 1e-6
 
 
 def test_wall_low_heading_in_high_heading_away():

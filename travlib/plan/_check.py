@@ -355,6 +355,31 @@ class PlanCheck:
                              bool(r.arrived or e < last)))
         return pd.DataFrame(rows, columns=["check_id", "edge", "kind", "probability", "succeeded"])
 
+    def recalibrated_predictions(self, bins: int = 10) -> pd.Series:
+        """Path probabilities recomputed with *observed* edge success rates (in-sample).
+
+        Each edge's predicted probability is replaced by the success rate of the attempted
+        edges of its kind (move, turn) in its probability bin (the bin's whole kind when
+        the bin is empty), and a path's probability is again the product. If these paths
+        are calibrated while the original ones are not, the edges' probabilities (the
+        classifiers) were at fault, not the independence of the edges (the Markov
+        assumption). Indexed by ``check_id``.
+        """
+        e = self.edge_outcomes()
+        edges = np.linspace(0, 1, bins + 1)[1:-1]
+        rate = {}
+        for kind, grp in e.groupby("kind"):
+            b = np.digitize(grp["probability"], edges)
+            per_bin = grp.groupby(b)["succeeded"].mean()
+            rate[kind] = np.array([per_bin.get(i, grp["succeeded"].mean()) for i in range(bins)])
+        out = {}
+        for r in self.valid.itertuples():
+            turn = np.all(np.isclose(r.poses[1:, :2], r.poses[:-1, :2]), axis=1)
+            b = np.digitize(r.edge_probabilities, edges)
+            p = [rate.get("turn" if t else "move", np.ones(bins))[i] for t, i in zip(turn, b, strict=True)]
+            out[r.check_id] = float(np.prod(p))
+        return pd.Series(out, name="recalibrated")
+
     def failed_edges(self) -> pd.DataFrame:
         """The edge each failed path failed on: ``check_id, edge, kind, probability, outcome``."""
         e = self.edge_outcomes()

@@ -53,9 +53,13 @@ def _extent(tmap) -> tuple[float, float, float, float]:
     return (x[0] - dx / 2, x[-1] + dx / 2, y[0] - dy / 2, y[-1] + dy / 2)
 
 
-def draw_start_goal(ax, start, goal=None, size_m: float = 0.5):
-    """The start pose as a blue arrow and (if given) the goal as a white square."""
+def draw_start_goal(ax, start, goal=None, size_m: float | None = None):
+    """The start pose as a blue arrow (``size_m`` long; default 5 % of the axes' width) and (if
+    given) the goal as a white square."""
     x, y, yaw = start
+    if size_m is None:
+        lo, hi = ax.get_xlim()
+        size_m = 0.05 * abs(hi - lo)
     ax.annotate("", xy=(x + size_m * np.cos(yaw), y + size_m * np.sin(yaw)), xytext=(x, y),
                 arrowprops=dict(arrowstyle="-|>", color="royalblue", lw=2.5))
     ax.plot([x], [y], "o", ms=6, color="royalblue")
@@ -169,7 +173,8 @@ def plot_reachability(graph, reach: np.ndarray, ax=None, heightmap=None, start=N
     for i, g in enumerate(goals or []):
         ax.plot([g[0]], [g[1]], markers[i % len(markers)], ms=12, mfc="white", mec="black", mew=1.5)
     if start is not None:
-        draw_start_goal(ax, start, size_m=0.6)
+        ax.set_xlim(extent[0], extent[1])
+        draw_start_goal(ax, start)
     ax.set_xlim(extent[0], extent[1])
     ax.set_ylim(extent[2], extent[3])
     ax.set_aspect("equal")

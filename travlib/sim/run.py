@@ -140,8 +140,9 @@ class RunConfig:
     start_max_spread_m, start_max_slope_rad : float
         Where a start pose may be drawn (:func:`sample_start_pose`): the terrain under the
         robot's footprint deviates from its best-fit plane by a spread (max minus min) of at
-        most ``start_max_spread_m`` [m] (the ground clearance: no wall, ledge or roof edge
-        under the robot) and that plane is tilted by at most ``start_max_slope_rad``.
+        most ``start_max_spread_m`` [m] (15 cm: the robot may start on rocks, but not astride
+        a wall, a ledge or a roof edge) and that plane is tilted by at most
+        ``start_max_slope_rad`` (30 degrees, short of the 40 degrees where it tips over).
     max_speed_mps, max_angular_speed_radps : float
         Base speeds beyond which the physics is considered to have blown up.
     turn_angle_rad, turn_window_factor : float
@@ -165,7 +166,7 @@ class RunConfig:
     fall_drop_m: float = 0.25
     fall_window_s: float = 0.5
     fall_depth_m: float = 0.25
-    start_max_spread_m: float = 0.08
+    start_max_spread_m: float = 0.15
     start_max_slope_rad: float = math.radians(30.0)
     max_speed_mps: float = 10.0
     max_angular_speed_radps: float = 50.0
@@ -339,8 +340,8 @@ def sample_start_pose(heightmap: Heightmap, config: RunConfig | None = None,
     border and from unknown cells, and where ``valid_mask`` is true at the cell under it;
     ``yaw`` in ``[-pi, pi)``); the first candidate whose footprint could rest on the terrain
     is returned. *Could rest* (:func:`footprint_fit`): the heights under the footprint depart
-    from their best-fit plane by a spread of at most ``start_max_spread_m`` (0.08 m, the
-    ground clearance: the robot does not straddle a wall, a ledge or a roof edge) and the
+    from their best-fit plane by a spread of at most ``start_max_spread_m`` (0.15 m: rocks
+    are allowed, but the robot does not straddle a wall, a ledge or a roof edge) and the
     plane is tilted by at most ``start_max_slope_rad`` (30 degrees). On smooth terrain every
     candidate passes, so ``x``, ``y`` and ``yaw`` stay independent and uniform.
 

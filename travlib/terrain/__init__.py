@@ -17,23 +17,25 @@ seed; the range is the bound on any map's heights (the robot is 29 cm tall).
 ===========  ============================================================  ================
 family       what it has                                                   height range [m]
 ===========  ============================================================  ================
-bumps        bumps protruding from flat ground (exactly 0 elsewhere);      0 .. 0.35
-             taller along y, denser along x
-holes        holes dug into flat ground, steep walls, flat bottoms;        -0.35 .. 0
+bumps        bumps up to 50 cm protruding from flat ground (exactly 0      0 .. 0.5
+             elsewhere); taller along y, denser along x
+holes        holes up to 60 cm deep, steep walls, flat bottoms;            -0.6 .. 0
              deeper along y, denser along x
-slope_rocks  a slope rising 0.5-2 m along x (up to 22 deg) with rocks      0 .. 2.3
-             (period 0.3-0.8 m) growing along y
-steps        terraces: relief growing along x and y, ``floor``-quantised   0 .. 1.2
-             into flat treads and risers of 6-20 cm
-rails        grooves 8-20 cm wide and up to 20 cm deep along curved        -0.2 .. 0
+slope_rocks  a slope rising 0.5-1.5 m along x with undulations steepening  0 .. 2.8
+             along x (past 40 deg), rocks up to 50 cm growing along y
+steps        terraces: relief growing along x and y, ``floor``-quantised   0 .. 1.6
+             into flat treads and risers of 6-30 cm
+rails        grooves 14-22 cm wide and up to 30 cm deep along curved       -0.3 .. 0
              lines, one set deepening along x, the other along y
-bars         straight bars across x or y (blocks or rounded speed bumps),  0 .. 0.3
-             each of its own height, taller towards the far edge
-hills        rocks (period 0.3-0.6 m) along x plus hills (period 4-10 m,   -1.7 .. 1.7
-             amplitude 0.8-1.6 m: up to ~2.8 m of relief) along y
-rough        gravel and stones (period 0.1-0.5 m) along x, lumps           -0.25 .. 0.25
+bars         straight bars across x or y (blocks or rounded speed bumps)   0 .. 0.3
+             up to 30 cm, each of its own height, taller towards the far
+             edge
+hills        rocks (period 0.3-0.6 m, up to 56 cm) along x plus hills      -1.28 .. 1.28
+             (period 2-4.5 m, up to 2 m of relief) along y
+rough        gravel and stones (period 0.1-0.5 m) along x, lumps           -0.48 .. 0.48
              (0.6-1.5 m) along y
-mixed        a quarter of ``hills`` plus two of bumps, holes, rails, bars  -1.0 .. 1.1
+mixed        families mixed on one map: 40 % of ``hills`` plus three of    -1.412 .. 1.312
+             bumps, holes, rails, bars
 ===========  ============================================================  ================
 
 ``extra_components`` of a :class:`TerrainConfig` add noise terms on top, widening

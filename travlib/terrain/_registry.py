@@ -14,7 +14,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import TravlibError
-from ._noise import NoiseComponent, as_rng, cell_centres_m, noise_sum, simplex_noise
+from ._noise import NoiseComponent, as_rng, cell_centres_m, simplex_noise
+
+#: Fractions of the map's side where the modulation ramps of :class:`Canvas` leave 0 and reach 1.
+RAMP_START, RAMP_END = 0.05, 0.6
 
 
 class Canvas:
@@ -47,7 +50,10 @@ class Canvas:
     x_m, y_m : numpy.ndarray
         Cell-centre coordinates, a row ``(1, nx)`` and a column ``(ny, 1)`` [m].
     wx, wy : numpy.ndarray
-        The modulation ramps 0 -> 1 along x (a row) and along y (a column).
+        The modulation ramps 0 -> 1 along x (a row) and along y (a column): 0 over the first
+        :data:`RAMP_START` of the side (a flat margin at the easy corner), rising linearly
+        to 1 at :data:`RAMP_END` of the side and 1 beyond, so that the hard half of a map
+        has its features at 80 % of their strength or more.
     """
 
     def __init__(self, size_px: int, side_m: float, rng: int | np.random.Generator | None = None,
@@ -59,7 +65,7 @@ class Canvas:
         centres = cell_centres_m(self.size_px, self.resolution_m)
         self.x_m = centres[np.newaxis, :]
         self.y_m = centres[:, np.newaxis]
-        ramp = np.linspace(0.0, 1.0, self.size_px)
+        ramp = np.clip((np.linspace(0.0, 1.0, self.size_px) - RAMP_START) / (RAMP_END - RAMP_START), 0.0, 1.0)
         self.wx = ramp[np.newaxis, :]
         self.wy = ramp[:, np.newaxis]
         self.rng = as_rng(rng)
@@ -91,8 +97,13 @@ class Canvas:
         return simplex_noise(self.shape, period_m, self.resolution_m, self.rng)
 
     def noise_sum(self, components: tuple[NoiseComponent, ...]) -> np.ndarray:
-        """The weighted sum of noise components (see :func:`travlib.terrain.NoiseComponent`)."""
-        return noise_sum(components, self.shape, self.resolution_m, self.rng)
+        """The weighted sum of noise components (see :class:`travlib.terrain.NoiseComponent`), each
+        weighted by this canvas's ramp along its modulation axis (:attr:`wx`, :attr:`wy`, or 1)."""
+        total = np.zeros(self.shape)
+        for comp in components:
+            weight = {"x": self.wx, "y": self.wy, "none": 1.0}[comp.modulation]
+            total = total + comp.amplitude_m * weight * self.noise(comp.period_m)
+        return total
 
 
 @dataclass(frozen=True)

@@ -53,50 +53,48 @@ GEMM_BATCH = 1024
 
 
 # ------------------------------------------------------------------ kernels
+@numba.njit(fastmath=True, cache=True, nogil=True, inline="always")
+def _conv_rows(x, w, b, y, acc):  # pragma: no cover - compiled
+    """``acc[co] = b[co] + sum_ci conv_valid(x[ci], w[co, ci])`` for output row ``y`` (no ReLU)."""
+    co_n, ci_n = w.shape[0], w.shape[1]
+    w2 = acc.shape[1]
+    for co in range(co_n):
+        a = acc[co]
+        bias = b[co]
+        for xx in range(w2):
+            a[xx] = bias
+        for ci in range(ci_n):
+            for dy in range(3):
+                row = x[ci, y + dy]
+                k0 = w[co, ci, dy, 0]
+                k1 = w[co, ci, dy, 1]
+                k2 = w[co, ci, dy, 2]
+                for xx in range(w2):
+                    a[xx] += k0 * row[xx] + k1 * row[xx + 1] + k2 * row[xx + 2]
+
+
 @numba.njit(fastmath=True, cache=True, nogil=True)
 def _conv3x3_relu(x, w, b, out):  # pragma: no cover - compiled
     """``out[co] = relu(b[co] + sum_ci conv_valid(x[ci], w[co, ci]))``; ``x`` (Ci, H, W)."""
-    co_n, ci_n = w.shape[0], w.shape[1]
-    h2, w2 = out.shape[1], out.shape[2]
-    for y in range(h2):
+    co_n, w2 = out.shape[0], out.shape[2]
+    acc = np.empty((co_n, w2), np.float32)  # contiguous rows: the loops vectorise
+    for y in range(out.shape[1]):
+        _conv_rows(x, w, b, y, acc)
         for co in range(co_n):
-            acc = out[co, y]
-            bias = b[co]
+            o = out[co, y]
+            a = acc[co]
             for xx in range(w2):
-                acc[xx] = bias
-            for ci in range(ci_n):
-                for dy in range(3):
-                    row = x[ci, y + dy]
-                    k0 = w[co, ci, dy, 0]
-                    k1 = w[co, ci, dy, 1]
-                    k2 = w[co, ci, dy, 2]
-                    for xx in range(w2):
-                        acc[xx] += k0 * row[xx] + k1 * row[xx + 1] + k2 * row[xx + 2]
-            for xx in range(w2):
-                if acc[xx] < 0.0:
-                    acc[xx] = 0.0
+                o[xx] = max(a[xx], 0.0)
 
 
 @numba.njit(fastmath=True, cache=True, nogil=True)
 def _conv3x3_relu_last(x, w, b, out):  # pragma: no cover - compiled
     """:func:`_conv3x3_relu` writing channels-last ``out[y, x, co]`` (one row at a time)."""
-    co_n, ci_n = w.shape[0], w.shape[1]
+    co_n = w.shape[0]
     h2, w2 = out.shape[0], out.shape[1]
     acc = np.empty((co_n, w2), np.float32)
     for y in range(h2):
-        for co in range(co_n):
-            a = acc[co]
-            bias = b[co]
-            for xx in range(w2):
-                a[xx] = bias
-            for ci in range(ci_n):
-                for dy in range(3):
-                    row = x[ci, y + dy]
-                    k0 = w[co, ci, dy, 0]
-                    k1 = w[co, ci, dy, 1]
-                    k2 = w[co, ci, dy, 2]
-                    for xx in range(w2):
-                        a[xx] += k0 * row[xx] + k1 * row[xx + 1] + k2 * row[xx + 2]
+        _conv_rows(x, w, b, y, acc)
         o = out[y]
         for xx in range(w2):
             for co in range(co_n):

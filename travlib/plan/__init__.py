@@ -18,7 +18,7 @@ Searches (:mod:`travlib.plan._plan`)
     :func:`select_paths`, :func:`paths_table`.
 Checking plans in simulation (:mod:`travlib.plan._check`, :mod:`travlib.plan._follow`)
     :class:`CheckConfig`, :func:`check_plans` (cached), :func:`draw_plans`,
-    :func:`run_plans`, :class:`PlanCheck`, :func:`calibration_table`,
+    :func:`run_plans`, :class:`PlanCheck`, :func:`calibration_table`, :func:`calibration_summary`,
     :func:`wilson_interval`, :class:`FollowConfig`, :class:`PathFollower`,
     :func:`log_checks` (Rerun recording).
 Plots (:mod:`travlib.plan._plot`)
@@ -31,8 +31,8 @@ import importlib
 # Names are imported on first use (PEP 562): ``travlib --help`` (which imports
 # ``travlib.plan.cli``) needs none of them, nor numba, pandas or pybullet.
 _EXPORTS = {
-    "_check": ("CheckConfig", "PlanCheck", "calibration_table", "check_plans", "draw_plans", "run_plans",
-               "wilson_interval"),
+    "_check": ("CheckConfig", "PlanCheck", "calibration_summary", "calibration_table", "check_plans",
+               "draw_plans", "run_plans", "wilson_interval"),
     "_follow": ("FollowConfig", "PathFollower"),
     "_graph": ("HEADINGS", "GraphConfig", "PlanningGraph"),
     "_maps": ("MapSource", "PlanMap", "planning_map", "read_map", "slope_proxy_map", "load_planning_map"),

@@ -321,6 +321,14 @@ def calibration_table(predicted, observed, bins: int = 10, min_count: int = 20,
     return pd.DataFrame(rows)
 
 
+def calibration_summary(table: pd.DataFrame) -> dict:
+    """``bins_judged`` (bins with enough paths), ``bins_within`` (of those, within the tolerance)
+    and ``largest_gap`` (their largest |observed - predicted|, NaN if none) of a calibration table."""
+    judged = table[table["within"].notna()]
+    gap = float(np.abs(judged["arrived_rate"] - judged["mean_predicted"]).max()) if len(judged) else math.nan
+    return {"bins_judged": len(judged), "bins_within": int(judged["within"].sum()), "largest_gap": gap}
+
+
 # ------------------------------------------------------------------ the whole check, cached
 @dataclass(frozen=True, eq=False)
 class PlanCheck:

@@ -20,7 +20,8 @@ from travlib.sim.cli import spec_from_args
 from travlib.sim.dataset import load_dataset
 
 REPO = Path(__file__).resolve().parents[1]
-JSON_KEYS = {"runs", "excluded_runs", "samples", "traversable_fraction", "simulated_seconds", "wall_seconds"}
+JSON_KEYS = {"runs", "excluded_runs", "samples", "traversable_fraction", "simulated_seconds", "wall_seconds",
+             "non_traversable_fraction", "stop_sites", "excluded_by_reason"}
 COMPARED = ("trajectories.parquet", "runs.parquet", "samples.parquet", "patches.npy")
 
 #: Runs the command line in a fresh interpreter, with ``simulate`` registered.
@@ -66,6 +67,8 @@ def test_json_is_one_line_with_the_contract_keys(step_file, tmp_path, capfd):
     assert JSON_KEYS <= set(info)
     assert info["runs"] == 3 and info["excluded_runs"] == 0 and info["samples"] > 0
     assert 0 <= info["traversable_fraction"] <= 1 and info["simulated_seconds"] > 0
+    assert info["non_traversable_fraction"] == pytest.approx(1 - info["traversable_fraction"])
+    assert info["stop_sites"] == load_dataset(tmp_path / "d").meta["counts"]["stop_sites"] >= 0
     assert info["label_kind"] == "traversable" and Path(info["out"]) == tmp_path / "d"
     ds = load_dataset(tmp_path / "d")
     assert len(ds) == info["samples"] and (tmp_path / "d" / "recording.rrd").stat().st_size > 0
@@ -106,6 +109,60 @@ def test_user_errors_are_one_line_with_status_2(tmp_path, capsys, extra, message
     err = capsys.readouterr().err
     assert rc == 2 and message in err and "Traceback" not in err
     assert len(err.strip().splitlines()) == 1
+
+
+def test_out_that_cannot_be_written_is_one_line_with_status_2(step_file, tmp_path, capsys):
+    blocker = tmp_path / "a_file"
+    blocker.write_text("not a folder")
+    for out in (blocker, blocker / "below"):
+        rc = cli.main(args_for(step_file, out, "--runs", "1", "--workers", "1"))
+        err = capsys.readouterr().err
+        assert rc == 2 and "Traceback" not in err and len(err.strip().splitlines()) == 1, err
+        assert str(blocker) in err
+
+
+def test_scheduler_that_does_not_answer_is_one_line_with_status_2(step_file, tmp_path, capsys):
+    import socket
+
+    with socket.socket() as s:                              # a port nobody listens on
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    start = time.monotonic()
+    rc = cli.main(args_for(step_file, tmp_path / "o", "--runs", "1", "--scheduler", f"tcp://127.0.0.1:{port}"))
+    err = capsys.readouterr().err
+    assert rc == 2 and "Traceback" not in err and len(err.strip().splitlines()) == 1, err
+    assert "scheduler" in err and time.monotonic() - start < 60
+
+
+def test_workers_exit_soon_after_the_command_is_killed(step_file, tmp_path):
+    """kill -9 of the command alone (not its process group): its worker processes follow within seconds."""
+    env = {**os.environ, "PYTHONPATH": str(REPO) + os.pathsep + os.environ.get("PYTHONPATH", "")}
+    out = tmp_path / "k"
+    argv = args_for(step_file, out, "--runs", "40", "--workers", "2", "--json")
+    proc = subprocess.Popen([sys.executable, "-c", RUNNER, *argv], env=env, start_new_session=True,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        deadline = time.monotonic() + 120
+        children: list[int] = []
+        while len(children) < 2 or not (out / "runs").is_dir():   # the workers are busy
+            assert proc.poll() is None and time.monotonic() < deadline
+            kids = Path(f"/proc/{proc.pid}/task/{proc.pid}/children").read_text()
+            children = [int(c) for c in kids.split()]
+            time.sleep(0.05)
+        workers = [c for c in children if "spawn_main" in Path(f"/proc/{c}/cmdline").read_bytes().decode()]
+        assert len(workers) == 2
+        os.kill(proc.pid, signal.SIGKILL)
+        proc.wait()
+        deadline = time.monotonic() + 5.0
+        alive = workers
+        while alive and time.monotonic() < deadline:
+            time.sleep(0.1)
+            alive = [w for w in workers if Path(f"/proc/{w}").exists()
+                     and "Z" not in Path(f"/proc/{w}/stat").read_text().split()[2]]
+        assert not alive, f"workers {alive} still running 5 s after the command was killed"
+    finally:
+        with contextlib.suppress(ProcessLookupError):
+            os.killpg(proc.pid, signal.SIGKILL)
 
 
 def test_png_without_scale_and_both_sizes_are_refused(tmp_path, capsys):

@@ -22,6 +22,7 @@ from travlib.sim.dataset import (
     load_dataset,
     run_plan,
     spec_terrains,
+    terrains_digest,
 )
 from travlib.sim.run import RunConfig
 
@@ -292,7 +293,9 @@ def test_cached_dataset_is_keyed_by_spec_and_file_contents(spec, tmp_path, monke
     small = dataclasses.replace(spec, source=str(mine), n_runs=2)
     ds = cached_dataset(small, workers=1, progress=False)
     assert ds.folder == cache_root() / "dataset" / dsm.config_hash(dsm.cache_key(small))
-    assert dsm.cache_key(dataset_spec("quarry")) == dataset_spec("quarry")  # names need no file digest
+    quarry = dataset_spec("quarry")                      # a registered map: keyed by its heights too
+    digest = terrains_digest(spec_terrains(quarry))
+    assert dsm.cache_key(quarry) == {"spec": quarry, "terrains_sha256": digest}
 
     def boom(*a, **k):
         raise AssertionError("should not simulate")

@@ -13,7 +13,10 @@ dataset has the size of the current profile (:func:`travlib.sim.dataset.dataset_
 The folder layout is described in :mod:`travlib.sim.dataset`; running the same
 command again on an interrupted folder resumes it. ``--json`` prints one line:
 ``runs, excluded_runs, samples, traversable_fraction`` (the positive fraction:
-turnable for ``--turn``), ``simulated_seconds, wall_seconds`` and a few more keys.
+turnable for ``--turn``), ``non_traversable_fraction``, ``balanced_samples``,
+``stop_sites``, ``excluded_by_reason`` (physics failures), ``failures_by_reason``
+(flips and falls, which are kept), ``simulated_seconds, wall_seconds`` and a few more.
+``--samples N`` (and the profile's size) is the size of the class-balanced view.
 """
 
 from __future__ import annotations
@@ -83,8 +86,13 @@ def spec_from_args(args: argparse.Namespace):
         if not set(spec.sources) & set(TERRAIN_SETS):
             raise TravlibError("--terrains applies to the training and evaluation sets only")
         changes["n_terrains"] = args.terrains
+    run_changes = {}
     if args.max_duration is not None:
-        changes["run"] = replace(spec.run, max_duration_s=args.max_duration)
+        run_changes["max_duration_s"] = args.max_duration
+    if args.stuck_exit:
+        run_changes["stuck_exit"] = True
+    if run_changes:
+        changes["run"] = replace(spec.run, **run_changes)
     return replace(spec, **changes) if changes else spec
 
 
@@ -100,7 +108,9 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
                               progress=not args.json, recording=not args.no_recording)
     c = ds.meta["counts"]
     out = {"runs": c["runs"], "excluded_runs": c["excluded_runs"], "samples": c["samples"],
-           "traversable_fraction": c["positive_fraction"],
+           "traversable_fraction": c["positive_fraction"], "non_traversable_fraction": c["negative_fraction"],
+           "balanced_samples": c["balanced_samples"], "stop_sites": c["stop_sites"],
+           "failures_by_reason": c["failures_by_reason"],
            "simulated_seconds": round(c["simulated_seconds"], 3),
            "wall_seconds": round(time.perf_counter() - t0, 3), "label_kind": ds.meta["label_kind"],
            "excluded_by_reason": c["excluded_by_reason"], "end_reasons": c["end_reasons"],
@@ -133,13 +143,16 @@ def register(subparsers) -> None:
     size = p.add_mutually_exclusive_group()
     size.add_argument("--runs", type=int, metavar="N", default=None, help="number of runs")
     size.add_argument("--samples", type=int, metavar="N", default=None,
-                      help="simulate until this many samples (default: the profile's size)")
+                      help="simulate until the class-balanced view has this many samples "
+                           "(default: the profile's size)")
     p.add_argument("--turn", action="store_true", help="turn-in-place runs labelled by turnability")
     p.add_argument("--seed", type=int, default=None, help="seed of the runs (default: the dataset's)")
     p.add_argument("--terrains", type=int, metavar="N", default=None,
                    help="use the first N terrains of the set (default: the profile's)")
     p.add_argument("--max-duration", type=float, metavar="S", default=None,
-                   help="longest straight run [s of simulated time]")
+                   help="length of a straight run [s of simulated time] (default: the paper's 20 s)")
+    p.add_argument("--stuck-exit", action="store_true",
+                   help="end a straight run once the robot is stuck (off: the paper's fixed-length runs)")
     p.add_argument("--workers", type=int, metavar="W", default=None,
                    help="local worker processes (default: the profile's)")
     p.add_argument("--scheduler", metavar="ADDRESS", default=None,

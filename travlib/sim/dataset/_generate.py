@@ -27,6 +27,8 @@ from ._storage import META, SPEC, Dataset, _finish, _read_chunks, _write_chunk, 
 def _check_folder(folder: Path, spec: DatasetSpec) -> dict | None:
     """The folder's ``spec.json`` if it holds a started generation of ``spec``; refuse any other content."""
     spec_file = folder / SPEC
+    if folder.exists() and not folder.is_dir():
+        raise TravlibError(f"{folder} is a file, not a dataset folder; choose another --out")
     if spec_file.exists():
         old = json.loads(spec_file.read_text())
         if old.get("config_hash") != config_hash(spec):
@@ -79,8 +81,11 @@ def generate_dataset(spec: DatasetSpec, out_dir, workers: int | None = None, sch
     if started is not None and started.get("terrains_sha256") not in (None, digest):
         raise TravlibError(f"the terrains of {spec.name!r} changed since the generation in {folder} started "
                            "(edited map file or terrain generator); delete the folder to start again")
-    folder.mkdir(parents=True, exist_ok=True)
-    write_json(folder / SPEC, describe(spec, kind="dataset-spec", terrains_sha256=digest))
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        write_json(folder / SPEC, describe(spec, kind="dataset-spec", terrains_sha256=digest))
+    except OSError as exc:
+        raise TravlibError(f"cannot write the dataset to {folder}: {exc.strerror or exc}") from None
     _write_terrains(folder, terrains)
     by_name = {hm.name: hm for hm in terrains}
 

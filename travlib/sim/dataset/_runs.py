@@ -125,13 +125,34 @@ def _simulate(spec: DatasetSpec, run_ids, terrains: list[Heightmap]) -> list[dic
 _WORKER: dict = {}
 
 
-def _init_worker(spec: DatasetSpec, folder: str, names: list[str]) -> None:
-    """Local worker: remember the spec and where the dataset's terrain copies are (read on first use).
+def _init_worker(spec: DatasetSpec, folder: str, names: list[str], parent_pid: int) -> None:
+    """Local worker: remember the spec and where the dataset's terrain copies are (read on first use),
+    and exit as soon as the parent process is gone.
 
     The terrains are read from the folder's GeoTIFFs (bit-identical to the generated ones)
     rather than pickled to every process: a large pickle through the start pipe could block.
     """
     _WORKER.update(spec=spec, folder=folder, names=names, terrains=None)
+    watch_parent(parent_pid)
+
+
+def watch_parent(parent_pid: int, period_s: float = 0.5) -> threading.Thread:
+    """Exit this (worker) process within ``period_s`` of its parent's death, even a ``kill -9``.
+
+    A pool's workers otherwise outlive a killed parent, asleep on their task queue, with the
+    memory of their simulator and terrains. A daemon thread checks the parent's pid.
+    """
+    import os
+    import time
+
+    def watch() -> None:
+        while os.getppid() == parent_pid:
+            time.sleep(period_s)
+        os._exit(1)
+
+    thread = threading.Thread(target=watch, name="travlib-parent-watch", daemon=True)
+    thread.start()
+    return thread
 
 
 def _pool_task(run_ids) -> list[dict]:
@@ -157,10 +178,11 @@ class _PoolRunner:
 
     def __init__(self, workers: int, payload) -> None:
         import multiprocessing as mp
+        import os
 
         # spawn, not fork: this process may run OpenMP (numba) threads a forked child could deadlock in
         self.pool = ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("spawn"),
-                                        initializer=_init_worker, initargs=payload)
+                                        initializer=_init_worker, initargs=(*payload, os.getpid()))
 
     def submit(self, ids):
         return self.pool.submit(_pool_task, ids)
@@ -175,11 +197,21 @@ class _DaskRunner:
     ``scheduler`` is an address (a client is opened and closed here) or a ``distributed.Client``.
     """
 
-    def __init__(self, scheduler, payload) -> None:
+    def __init__(self, scheduler, payload, timeout_s: float = 10.0) -> None:
         from distributed import Client
 
+        from ...errors import TravlibError
+
         self.owned = isinstance(scheduler, str)
-        self.client = Client(scheduler) if self.owned else scheduler
+        if self.owned:
+            try:
+                self.client = Client(scheduler, timeout=f"{timeout_s}s")
+            except (OSError, TimeoutError, ValueError) as exc:
+                raise TravlibError(f"no Dask scheduler answers at {scheduler!r} within {timeout_s:g} s "
+                                   f"({type(exc).__name__}: {str(exc).splitlines()[0] if str(exc) else ''})"
+                                   ) from None
+        else:
+            self.client = scheduler
         self.executor = self.client.get_executor(pure=False)
         self.payload = self.client.scatter([payload], broadcast=True)[0]
 

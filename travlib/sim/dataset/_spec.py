@@ -7,6 +7,7 @@ changed map or generator) and :func:`cache_key` (the spec plus the bytes of its 
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
@@ -168,7 +169,18 @@ def dataset_spec(kind: str, profile=None, **changes) -> DatasetSpec:
 
 
 def spec_terrains(spec: DatasetSpec) -> list[Heightmap]:
-    """The terrains of a spec's source, in the order runs index them."""
+    """The terrains of a spec's source, in the order runs index them.
+
+    Memoised per spec (and, for file sources, per file size and modification time): the
+    cache key and the generation both need them.
+    """
+    stamps = tuple((src, Path(src).stat().st_size, Path(src).stat().st_mtime_ns) for src in spec.sources
+                   if src not in TERRAIN_SETS and Path(src).is_file())
+    return list(_spec_terrains(spec, stamps))
+
+
+@functools.lru_cache(maxsize=8)
+def _spec_terrains(spec: DatasetSpec, file_stamps: tuple) -> tuple[Heightmap, ...]:
     terrains: list[Heightmap] = []
     for src in spec.sources:
         if src in TERRAIN_SETS:
@@ -184,7 +196,7 @@ def spec_terrains(spec: DatasetSpec) -> list[Heightmap]:
     names = [hm.name for hm in terrains]
     if len(set(names)) != len(names):
         raise TravlibError(f"terrains of dataset {spec.name!r} must have distinct names, got {names}")
-    return terrains
+    return tuple(terrains)
 
 
 def terrains_digest(terrains: list[Heightmap]) -> str:
@@ -198,16 +210,11 @@ def terrains_digest(terrains: list[Heightmap]) -> str:
     return h.hexdigest()[:16]
 
 
-def cache_key(spec: DatasetSpec):
-    """What the cache entry of ``spec`` is keyed by: the spec, plus the bytes of any file source.
+def cache_key(spec: DatasetSpec) -> dict:
+    """What the cache entry of ``spec`` is keyed by: the spec and the digest of its terrains.
 
-    A registered map or terrain set is named by the spec; a heightmap file is not, so its
-    sha256 joins the key (editing the file gives a new entry, never a stale dataset).
+    The spec names its sources but not their contents: a changed terrain generator, an edited
+    map file or heightmap file changes the digest (:func:`terrains_digest`), so the cache gives a
+    new entry, never a stale dataset.
     """
-    import hashlib
-
-    files = {}
-    for src in spec.sources:
-        if src not in TERRAIN_SETS and Path(src).is_file():
-            files[src] = hashlib.sha256(Path(src).read_bytes()).hexdigest()
-    return {"spec": spec, "files": files} if files else spec
+    return {"spec": spec, "terrains_sha256": terrains_digest(spec_terrains(spec))}

@@ -15,15 +15,19 @@ GREEN = (0.10, 0.65, 0.15)
 UNKNOWN = (0.55, 0.75, 0.95)
 
 
-def relief_grey(hm: Heightmap, vert_exag: float = 2.0) -> np.ndarray:
-    """Grey hill shading RGBA of ``hm`` lit from the north-west (unknown cells light grey)."""
+def relief_grey(hm: Heightmap, vert_exag: float = 2.0, max_px: int = 2000) -> np.ndarray:
+    """Grey hill shading RGBA of ``hm`` lit from the north-west (unknown cells light grey).
+
+    Maps larger than ``max_px`` a side are decimated first (a figure shows no more).
+    """
     from matplotlib.colors import LightSource
 
-    z = np.asarray(hm.heights_m, np.float64)
+    step = max(1, -(-max(hm.shape) // max_px))
+    z = np.asarray(hm.heights_m[::step, ::step], np.float64)
     known = np.isfinite(z)
     filled = np.where(known, z, np.nanmin(z))
-    shade = LightSource(azdeg=315, altdeg=45).hillshade(filled, vert_exag=vert_exag, dx=hm.resolution_m,
-                                                        dy=hm.resolution_m)
+    res = hm.resolution_m * step
+    shade = LightSource(azdeg=315, altdeg=45).hillshade(filled, vert_exag=vert_exag, dx=res, dy=res)
     grey = np.where(known, 0.3 + 0.6 * shade, 0.85)
     rgba = np.ones(z.shape + (4,))
     rgba[..., :3] = grey[..., None]

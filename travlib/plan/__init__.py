@@ -35,7 +35,7 @@ _EXPORTS = {
                "draw_plans", "run_plans", "wilson_interval"),
     "_follow": ("FollowConfig", "PathFollower"),
     "_graph": ("HEADINGS", "GraphConfig", "PlanningGraph"),
-    "_maps": ("MapSource", "PlanMap", "planning_map", "read_map", "slope_proxy_map", "load_planning_map"),
+    "_maps": ("PlanMap", "planning_map", "read_map", "slope_proxy_map", "load_planning_map"),
     "_plan": ("GoalSearch", "ParetoFront", "PlannedPath", "PlanResult", "most_probable_path", "pareto_front",
               "paths_table", "plan", "reachability", "select_paths", "shortest_path"),
     "_plot": ("plot_calibration", "plot_edge_calibration", "plot_graph_window", "plot_paths",

@@ -153,94 +153,60 @@ def slope_proxy_map(heightmap: Heightmap, orientations: int = 32, stride_m: floa
 
 # ------------------------------------------------------------------ the book's maps, cached
 @dataclass(frozen=True)
-class MapSource:
-    """Which traversability map :func:`planning_map` makes (the cache key).
+class ProxySpec:
+    """Cache key of the geometric stand-in of :func:`planning_map`.
 
     Attributes
     ----------
     heightmap : str
         Registered map name (:func:`travlib.maps.load_map`).
-    crop_m : tuple or None
-        ``(x0, x1, y0, y1)`` [m] of the heightmap to map (None: all of it).
     orientations : int
-        Headings of the dense map (the paper's 32).
+        Headings of the map.
     stride_m : float
-        Cell side of the dense map [m].
-    model_card, turn_card : str
-        Hashes of the models' cards ("slope-proxy" when the geometric stand-in is used).
+        Cell side [m].
+    kind : str
+        ``"slope-proxy"`` (:func:`slope_proxy_map` with its defaults).
+    seed : int
+        Unused (the map is deterministic); kept for the cache's convention.
     """
 
     heightmap: str
-    crop_m: tuple | None = None
     orientations: int = 32
-    stride_m: float = 0.1
-    model_card: str = ""
-    turn_card: str = ""
+    stride_m: float = 0.1  # [m]
+    kind: str = "slope-proxy"
+    seed: int = 0
 
 
-def _crop_heightmap(hm: Heightmap, crop_m) -> tuple[Heightmap, float, float]:
-    """The part of ``hm`` in ``crop_m = (x0, x1, y0, y1)`` [m] and the offset of its origin."""
-    if crop_m is None:
-        return hm, 0.0, 0.0
-    x0, x1, y0, y1 = crop_m
-    res = hm.resolution_m
-    c0, c1 = max(0, int(round(x0 / res))), min(hm.shape[1], int(round(x1 / res)))
-    r0, r1 = max(0, int(round(y0 / res))), min(hm.shape[0], int(round(y1 / res)))
-    if c1 - c0 < 2 or r1 - r0 < 2:
-        raise TravlibError(f"crop {crop_m} leaves nothing of {hm.name!r}")
-    return hm.with_heights(hm.heights_m[r0:r1, c0:c1], name=hm.name), c0 * res, r0 * res
+def planning_map(heightmap: str, orientations: int = 32, stride_m: float = 0.1, progress: bool = False,
+                 source: str = "auto"):
+    """``(map, heightmap)``: the traversability map the book plans on, of a registered heightmap.
 
-
-def _shift(tmap, dx: float, dy: float):
-    """The map with its cell coordinates moved by ``(dx, dy)`` [m] (a crop back in the full frame)."""
-    from dataclasses import replace as dc_replace
-
-    return dc_replace(tmap, x_m=np.asarray(tmap.x_m) + dx, y_m=np.asarray(tmap.y_m) + dy)
-
-
-def planning_map(heightmap: str, crop_m=None, orientations: int = 32, stride_m: float = 0.1,
-                 progress: bool = False, source: str = "auto"):
-    """The traversability map the book plans on, cached (:mod:`travlib.cache`, kind ``plan_maps``).
-
-    :func:`travlib.mapping.dense_map` of the registered heightmap (cropped to ``crop_m``,
-    coordinates kept in the full map's frame) with the shipped models; while no model is
-    shipped, :func:`slope_proxy_map` instead, and ``cards["model"]["kind"]`` says
-    ``"slope-proxy"``. ``source`` forces one: ``"shipped"`` (an error without a shipped
-    model) or ``"proxy"``. Returns ``(tmap, heightmap)``.
+    ``source="auto"``: :func:`travlib.mapping.real_map` (the shipped CNNs' dense map, cached
+    by the mapping stage), or, while no model is shipped, :func:`slope_proxy_map` (cached,
+    kind ``plan_maps``; its ``cards["model"]["kind"]`` says ``"slope-proxy"``).
+    ``"shipped"`` or ``"proxy"`` forces one (``"shipped"`` without a shipped model is a
+    :class:`~travlib.classify.ModelError`).
     """
-    if source not in ("auto", "shipped", "proxy"):
-        raise TravlibError(f"unknown map source {source!r}; choose auto, shipped or proxy")
     from ..cache import cached
-    from ..config import config_hash
+    from ..classify import ModelError
     from ..maps import load_map as load_heightmap
 
-    hm = load_heightmap(heightmap)
-    part, dx, dy = _crop_heightmap(hm, crop_m)
-    crop = None if crop_m is None else tuple(float(v) for v in crop_m)
-    from ..classify import ModelError, shipped_model
+    if source not in ("auto", "shipped", "proxy"):
+        raise TravlibError(f"unknown map source {source!r}; choose auto, shipped or proxy")
+    if source != "proxy":
+        from ..mapping import real_map
 
-    try:
-        if source == "proxy":
-            raise ModelError("the geometric stand-in was asked for")
-        model, turn = shipped_model("cnn"), shipped_model("turn-cnn")
-        key = MapSource(heightmap, crop, orientations, float(stride_m), config_hash(model.card),
-                        config_hash(turn.card))
-    except ModelError:
-        if source == "shipped":
-            raise
-        model = turn = None
-        key = MapSource(heightmap, crop, orientations, float(stride_m), "slope-proxy", "slope-proxy")
+        try:
+            return real_map(heightmap, orientations, stride_m, progress=progress)
+        except ModelError:
+            if source == "shipped":
+                raise
+    hm = load_heightmap(heightmap)
 
     def build(folder):
-        if model is None:
-            tm = slope_proxy_map(part, orientations, stride_m)
-            np.savez_compressed(folder / "map.npz", prob=tm.prob, yaw_rad=tm.yaw_rad, x_m=tm.x_m, y_m=tm.y_m,
-                                turn_prob=tm.turn_prob, cards=json.dumps(tm.cards))
-        else:
-            from ..mapping import dense_map
+        tm = slope_proxy_map(hm, orientations, stride_m)
+        np.savez_compressed(folder / "map.npz", prob=tm.prob, yaw_rad=tm.yaw_rad, x_m=tm.x_m, y_m=tm.y_m,
+                            turn_prob=tm.turn_prob, cards=json.dumps(tm.cards))
 
-            dense_map(part, model, turn, orientations, stride_m, progress=progress).save(folder / "map.npz")
-
-    folder = cached("plan_maps", key, build)
-    tmap = load_map(folder / "map.npz")
-    return (_shift(tmap, dx, dy) if crop_m is not None else tmap), hm
+    folder = cached("plan_maps", ProxySpec(heightmap, int(orientations), float(stride_m)), build)
+    return load_map(folder / "map.npz"), hm

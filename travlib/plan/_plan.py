@@ -29,8 +29,9 @@ from ._search import INF, boa_star, dijkstra_lex, label_path, parent_path
 #: Kinds of :class:`PlannedPath`.
 PATH_KINDS = ("most_probable", "shortest", "pareto")
 
-#: Default cap on the labels a Pareto search may generate (about 0.5 GB of arrays).
-MAX_LABELS = 2**24
+#: Default cap on the labels a Pareto search may generate (8 bytes each, plus the open list's
+#: 32 per waiting label): beyond it the front is returned incomplete (``complete = False``).
+MAX_LABELS = 2**25
 
 
 @dataclass(frozen=True, eq=False)

@@ -10,7 +10,9 @@ counter-clockwise from ``+x``). The output file holds ``{"start": [x, y, yaw],
 "goal": [x, y], "paths": [{"length_m", "probability", "poses": [[x, y, yaw], ...],
 ...}, ...]}``: without ``--pareto`` the most probable and the shortest path (in
 that order), with it the whole Pareto front sorted by length. An unreachable goal
-gives paths of probability 0 (``length_m`` null, no poses). ``--reach`` draws the
+gives paths of probability 0 (``length_m`` null, no poses). Each path also has its
+``kind`` and ``edge_probabilities``; ``"complete": false`` says that the Pareto search
+stopped at its label budget (never seen on the book's maps). ``--reach`` draws the
 reachability map from the start, ``--png`` the paths on the map. ``--json`` prints
 one line: ``paths, lengths_m, probabilities, nodes, seconds, out``.
 """
@@ -86,6 +88,9 @@ def _cmd_plan(args: argparse.Namespace) -> int:
             print(f"{p.kind:14s} {length:>10s}  p = {p.probability:.4g}")
         print(f"wrote {args.out} ({len(result.paths)} paths, {graph.n_existing} nodes, {seconds:.2f} s)",
               file=sys.stderr)
+        if not result.complete:
+            print("note: the Pareto search reached its label budget; the front is incomplete "
+                  '("complete": false in the file)', file=sys.stderr)
     return 0
 
 

@@ -12,7 +12,7 @@ counter-clockwise from ``+x``). The output file holds ``{"start": [x, y, yaw],
 that order), with it the whole Pareto front sorted by length. An unreachable goal
 gives paths of probability 0 (``length_m`` null, no poses). Each path also has its
 ``kind`` and ``edge_probabilities``; ``"complete": false`` says that the Pareto search
-stopped at its label budget (never seen on the book's maps). ``--reach`` draws the
+stopped at its label budget (2**25 labels). ``--reach`` draws the
 reachability map from the start, ``--png`` the paths on the map. ``--json`` prints
 one line: ``paths, lengths_m, probabilities, nodes, seconds, out``.
 """

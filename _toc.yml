@@ -7,6 +7,9 @@ parts:
       - file: book/01_terrain
       - file: book/02_simulation
       - file: book/03_labelling
+  - caption: Learning
+    chapters:
+      - file: book/04_classifiers
   - caption: Maps
     chapters:
       - file: book/05_real_maps

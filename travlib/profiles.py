@@ -44,7 +44,8 @@ class Profile:
     cnn_epochs : int
         Most epochs of a CNN training run (early stopping may end it sooner).
     cnn_samples_per_epoch : int or None
-        Samples drawn per CNN epoch (``None``: one pass over the training split).
+        Samples drawn per CNN epoch (``None``: one pass over the training split); 15,000 is
+        the epoch of the paper's public code (100 batches of 150).
     plan_checks : int
         Planned paths executed in simulation to check their predicted probability
         (:func:`travlib.plan.check_plans`, chapter 7).
@@ -70,13 +71,13 @@ class Profile:
 PROFILES: dict[str, Profile] = {
     "smoke": Profile("smoke", training_terrains=4, evaluation_terrains=2, training_samples=1_500,
                      evaluation_samples=600, real_samples=300, turn_runs=8, workers=1,
-                     cnn_epochs=3, plan_checks=6),
+                     cnn_epochs=2, cnn_samples_per_epoch=1_024, plan_checks=6),
     "default": Profile("default", training_terrains=30, evaluation_terrains=10, training_samples=60_000,
                        evaluation_samples=20_000, real_samples=5_000, turn_runs=300,
-                       cnn_epochs=8),
+                       cnn_epochs=12, cnn_samples_per_epoch=15_000),
     "paper": Profile("paper", training_terrains=30, evaluation_terrains=10, training_samples=450_000,
                      evaluation_samples=150_000, real_samples=100_000, turn_runs=3_000,
-                     cnn_epochs=20, cnn_samples_per_epoch=150_000, plan_checks=1_000),
+                     cnn_epochs=60, cnn_samples_per_epoch=15_000, plan_checks=1_000),
 }
 
 

@@ -54,12 +54,21 @@ from ._evaluate import (
     PAPER_TABLE_I,
     PAPER_TURNABILITY,
     TABLE_I_DATASETS,
+    calibration_table,
+    check_targets,
     evaluate,
     evaluation_table,
     predict_dataset,
     table_i,
 )
-from ._features import GEOMETRIC_FEATURES, GeometryConfig, HogConfig, geometric_features, hog_features
+from ._features import (
+    GEOMETRIC_FEATURES,
+    GeometryConfig,
+    HogConfig,
+    describe_patches,
+    geometric_features,
+    hog_features,
+)
 from ._metrics import bootstrap_ci, expected_calibration_error, fit_temperature, reliability_curve, score
 from ._net import TraversabilityNet
 from ._plot import plot_bars_test, plot_patch_gallery, plot_reliability, plot_roc, plot_training_curves
@@ -69,10 +78,10 @@ __all__ = ["BaselineConfig", "BaselineModel", "CNNConfig", "CNNModel", "GEOMETRI
            "GeometricConfig", "GeometricModel", "GeometryConfig", "HogConfig", "HogForestConfig",
            "HogForestModel", "MODEL_KINDS", "Model", "ModelError", "PAPER_TABLE_I", "PAPER_TURNABILITY",
            "SHIPPED_FILES", "SUITE", "SplitConfig", "TABLE_I_DATASETS", "TrainingSplit",
-           "TraversabilityNet", "TurnCNNConfig", "TurnCNNModel", "bars_test", "bootstrap_ci", "evaluate",
-           "evaluation_table", "expected_calibration_error", "find_bars", "fit_temperature",
-           "geometric_features", "hog_features", "load_model", "make_model", "make_split", "model_class",
-           "plot_bars_test", "plot_patch_gallery", "plot_reliability", "plot_roc", "plot_training_curves",
-           "predict_dataset", "reliability_curve", "resolve_dataset", "save_model", "score",
-           "shipped_model", "shipped_model_path", "table_i", "train_model", "train_suite",
-           "training_config"]
+           "TraversabilityNet", "TurnCNNConfig", "TurnCNNModel", "bars_test", "bootstrap_ci",
+           "calibration_table", "check_targets", "describe_patches", "evaluate", "evaluation_table",
+           "expected_calibration_error", "find_bars", "fit_temperature", "geometric_features",
+           "hog_features", "load_model", "make_model", "make_split", "model_class", "plot_bars_test",
+           "plot_patch_gallery", "plot_reliability", "plot_roc", "plot_training_curves", "predict_dataset",
+           "reliability_curve", "resolve_dataset", "save_model", "score", "shipped_model",
+           "shipped_model_path", "table_i", "train_model", "train_suite", "training_config"]

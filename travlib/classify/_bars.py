@@ -116,7 +116,7 @@ def bars_test(model, hm=None, config=None, both_directions: bool = True, longest
     both_directions, longest_only : bool
         Which cases (:func:`bars_cases`).
     """
-    from tqdm.auto import tqdm
+    from tqdm import tqdm
 
     from ..io import read_heightmap
     from ..patches import extract_patches

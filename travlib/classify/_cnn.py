@@ -67,6 +67,9 @@ class CNNConfig:
         Samples drawn per epoch (default: one pass over the training split).
     patience : int
         Epochs without a lower validation loss before stopping.
+    val_samples : int, optional
+        Score each epoch on at most this many validation samples (a fixed seeded subset; the
+        calibration and the card's metrics use all of them).
     threads : int
         torch threads while training.
     calibrate : bool
@@ -83,7 +86,8 @@ class CNNConfig:
     batch_size: int = 128
     max_epochs: int = 20
     samples_per_epoch: int | None = None
-    patience: int = 3
+    patience: int = 4
+    val_samples: int | None = 5_000
     threads: int = 2
     calibrate: bool = True
     split: SplitConfig = field(default_factory=SplitConfig)
@@ -148,7 +152,7 @@ class CNNModel(Model):
         self.temperature = 1.0
 
     # ----------------------------------------------------------- prediction
-    def logits(self, patches: np.ndarray, batch_size: int = 2048) -> np.ndarray:
+    def logits(self, patches: np.ndarray, batch_size: int = 256) -> np.ndarray:
         """Raw logits ``(N, 2)`` float32 (before the temperature) of float patches ``(N, m, m)``."""
         import torch
 
@@ -164,12 +168,15 @@ class CNNModel(Model):
         z = self.logits(patches).astype(np.float64)
         return 1.0 / (1.0 + np.exp(-(z[:, 1] - z[:, 0])))
 
-    def _predict(self, patches: np.ndarray) -> np.ndarray:
+    def _predict(self, patches: np.ndarray, chunk: int = 256) -> np.ndarray:
         import torch
 
-        with torch.inference_mode():
-            z = self.net(torch.from_numpy(patches)[:, None])
-            return torch.softmax(z / self.temperature, dim=1)[:, 1].double().numpy()
+        out = np.empty(len(patches), dtype=np.float64)
+        with torch.inference_mode():  # chunks of 256: activations stay in cache, ~1.5x faster than 4096
+            for a in range(0, len(patches), chunk):
+                z = self.net(torch.from_numpy(patches[a:a + chunk])[:, None])
+                out[a:a + chunk] = torch.softmax(z / self.temperature, dim=1)[:, 1].double().numpy()
+        return out
 
     # ------------------------------------------------------------- training
     def _set_logits(self, patchset, batch_size: int = 2048) -> np.ndarray:
@@ -187,7 +194,7 @@ class CNNModel(Model):
         """
         import torch
         from torch.nn import functional as F
-        from tqdm.auto import tqdm
+        from tqdm import tqdm
 
         if split.label_kind != self.label_kind:
             raise ModelError(f"a {self.kind} model learns {self.label_kind!r} labels; the training data is "
@@ -211,6 +218,13 @@ class CNNModel(Model):
             y_all = torch.from_numpy(train.labels.astype(np.int64))
             w_all = torch.from_numpy(train.weights.astype(np.float32))
             history, best, best_loss, stale = [], None, np.inf, 0
+            val_epoch = val
+            if cfg.val_samples is not None and len(val) > cfg.val_samples:
+                from ._data import PatchSet
+
+                keep = np.random.default_rng(cfg.seed).choice(len(val), cfg.val_samples, replace=False)
+                keep = np.sort(keep)
+                val_epoch = PatchSet(val.datasets, val.ds_index[keep], val.rows[keep], val.weights[keep])
             for epoch in range(1, cfg.max_epochs + 1):
                 net.train()
                 order = rng.permutation(n) if per_epoch >= n else rng.choice(n, per_epoch, replace=False)
@@ -240,11 +254,12 @@ class CNNModel(Model):
                 row = {"epoch": epoch, "train_loss": total / seen, "train_s": round(dt, 3),
                        "samples_per_s": round(seen / max(dt, 1e-9), 1)}
                 if len(val):
-                    z = self._set_logits(val)
+                    z = self._set_logits(val_epoch)
                     p = torch.softmax(torch.from_numpy(z), 1)[:, 1].double().numpy()
+                    yv = val_epoch.labels
                     val_loss = float(np.average(F.cross_entropy(torch.from_numpy(z), torch.from_numpy(
-                        val.labels.astype(np.int64)), reduction="none").numpy(), weights=val.weights))
-                    row.update(val_loss=val_loss, val_acc=accuracy(val.labels, p), val_auc=auc(val.labels, p))
+                        yv.astype(np.int64)), reduction="none").numpy(), weights=val_epoch.weights))
+                    row.update(val_loss=val_loss, val_acc=accuracy(yv, p), val_auc=auc(yv, p))
                     if val_loss < best_loss - 1e-6:
                         best_loss, best, stale = val_loss, copy.deepcopy(net.state_dict()), 0
                     else:

@@ -112,7 +112,8 @@ def evaluation_table(models: dict[str, Model], datasets, *, views=("balanced", "
 
     Columns: ``dataset, view, model, n, runs, positive_fraction, acc, acc_lo, acc_hi, auc,
     auc_lo, auc_hi, ece, auc_note, paper_acc, paper_auc``. ``predictions`` (optional) is a
-    dict filled with ``{(model name, dataset name): P over all samples}`` for later plots.
+    dict filled with ``{(model name, dataset name): P over all samples}`` for later plots (NaN
+    outside the views asked for).
     """
     import pandas as pd
 
@@ -126,7 +127,12 @@ def evaluation_table(models: dict[str, Model], datasets, *, views=("balanced", "
                 m.check_dataset(ds)
             except ModelError:
                 continue  # e.g. a traversability model on a turn dataset
-            p_all = predict_dataset(m, ds)
+            if "natural" in views:
+                p_all = predict_dataset(m, ds)
+            else:  # only the samples of the views asked for
+                need = np.unique(np.concatenate([_view(ds, v == "balanced", seed) for v in views]))
+                p_all = np.full(len(ds), np.nan)
+                p_all[need] = predict_dataset(m, ds, need)
             if predictions is not None:
                 predictions[(mname, dname)] = p_all
             for view in views:
@@ -175,4 +181,45 @@ def table_i(table, view: str = "balanced", metric_digits: int = 3):
             if not _missing(r["paper_acc"]):
                 row[f"{r['model']} paper"] = f"{r['paper_acc']:.3f} / {r['paper_auc']:.3f}"
         rows.append(row)
+    return pd.DataFrame(rows).set_index("dataset")
+
+
+def check_targets(table, view: str = "balanced", cnn: str = "CNN", fb: str = "FB", geo: str = "GEO",
+                  bl: str = "BL"):
+    """The issue's targets per dataset (pandas): CNN AUC at least the paper's, CNN > FB > BL and CNN > GEO
+    (AUC point estimates), each ``True``/``False`` (``None`` when a figure is missing)."""
+    import pandas as pd
+
+    t = table[table["view"] == view]
+    rows = []
+    for dname, g in t.groupby("dataset", sort=False):
+        a = {r["model"]: r["auc"] for _, r in g.iterrows()}
+        paper = g.loc[g["model"] == cnn, "paper_auc"]
+        paper = None if paper.empty or _missing(paper.iloc[0]) else float(paper.iloc[0])
+
+        def gt(x, y, a=a):
+            return None if _missing(a.get(x)) or _missing(a.get(y)) else bool(a[x] > a[y])
+
+        rows.append({"dataset": dname, "CNN AUC": a.get(cnn), "paper CNN AUC": paper,
+                     "CNN >= paper": None if paper is None or _missing(a.get(cnn)) else bool(a[cnn] >= paper),
+                     "CNN > FB": gt(cnn, fb), "FB > BL": gt(fb, bl), "CNN > GEO": gt(cnn, geo)})
+    return pd.DataFrame(rows).set_index("dataset")
+
+
+def calibration_table(model, datasets, balanced: bool = True, seed: int = 0):
+    """ECE before (temperature 1) and after temperature scaling, per dataset, for a CNN model (pandas)."""
+    import pandas as pd
+
+    from ._metrics import expected_calibration_error
+
+    rows = []
+    for ds, dname in zip(datasets, _unique_names(datasets), strict=True):
+        idx = _view(ds, balanced, seed)
+        if len(idx) == 0:
+            continue
+        z = model.logits(np.asarray(ds.patches[idx], dtype=np.float32)).astype(np.float64)
+        margin, y, t = z[:, 1] - z[:, 0], ds.labels[idx], model.temperature
+        rows.append({"dataset": dname, "n": len(idx),
+                     "ECE before": expected_calibration_error(y, 1 / (1 + np.exp(-margin))),
+                     "ECE after": expected_calibration_error(y, 1 / (1 + np.exp(-margin / t)))})
     return pd.DataFrame(rows).set_index("dataset")

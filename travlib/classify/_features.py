@@ -119,6 +119,7 @@ class GeometryConfig:
 
 
 _PATCH = PatchConfig()
+_GEOMETRY = GeometryConfig()
 
 
 def _region_masks(config: GeometryConfig, patch: PatchConfig):
@@ -152,3 +153,18 @@ def geometric_features(patches: np.ndarray, config: GeometryConfig = GeometryCon
                  local_range[:, mask].max(axis=1), np.sqrt((resid ** 2).mean(axis=1)),
                  zr.max(axis=1), -zr.min(axis=1)]
     return np.column_stack(cols)
+
+
+def describe_patches(groups: dict, config: GeometryConfig = _GEOMETRY, patch: PatchConfig = _PATCH):
+    """Mean geometric features (:data:`GEOMETRIC_FEATURES`) of groups of patches, one row per group (pandas).
+
+    ``groups`` maps a name to an ``(N, m, m)`` array of patches.
+    """
+    import pandas as pd
+
+    rows = {}
+    for name, patches in groups.items():
+        f = geometric_features(np.asarray(patches, dtype=np.float32), config, patch) if len(patches) else None
+        rows[name] = dict(zip(GEOMETRIC_FEATURES, f.mean(axis=0), strict=True)) if f is not None else {}
+        rows[name]["patches"] = len(patches)
+    return pd.DataFrame.from_dict(rows, orient="index")

@@ -28,7 +28,8 @@ def training_config(kind: str, profile=None, **changes):
     """The default config of ``kind`` at the scale of ``profile`` (default: the current one).
 
     CNN kinds take their epochs from the profile (``cnn_epochs``, ``cnn_samples_per_epoch``;
-    the turn-in-place datasets are small, so ``turn-cnn`` gets 5 times the epochs); ``changes``
+    the turn-in-place datasets are small, so ``turn-cnn`` makes full passes, at most 5 times
+    ``cnn_epochs`` and at most its config's ``max_epochs``); ``changes``
     override fields of the config.
     """
     from dataclasses import replace
@@ -40,8 +41,8 @@ def training_config(kind: str, profile=None, **changes):
     p = profile or current_profile()
     cfg = model_class(kind).config_class()
     if isinstance(cfg, CNNConfig):
-        if kind == "turn-cnn":
-            cfg = replace(cfg, max_epochs=5 * p.cnn_epochs)
+        if kind == "turn-cnn":  # full passes over a small dataset (one sample per run)
+            cfg = replace(cfg, max_epochs=min(5 * p.cnn_epochs, cfg.max_epochs))
         else:
             cfg = replace(cfg, max_epochs=p.cnn_epochs, samples_per_epoch=p.cnn_samples_per_epoch)
     return replace(cfg, **changes) if changes else cfg

@@ -83,7 +83,8 @@ def turn_prob_at(tmap: TraversabilityMap, x_m, y_m, yaw_rad) -> np.ndarray:
     return np.where(inside, tmap.turn_prob_oriented[k, r, c].astype(np.float64), np.nan)
 
 
-def dataset_agreement(tmap: TraversabilityMap, ds, model=None, n_boot: int = 200, rng=0):
+def dataset_agreement(tmap: TraversabilityMap, ds, model=None, balanced: bool = True, n_boot: int = 200,
+                      rng=0):
     """The map against a dataset simulated on the same heightmap.
 
     Returns ``(samples, scores)``: ``samples`` a DataFrame with the pose, the simulated
@@ -91,19 +92,22 @@ def dataset_agreement(tmap: TraversabilityMap, ds, model=None, n_boot: int = 200
     turnability maps for a ``turnable`` dataset) and ``p_patch`` (the model on the
     dataset's own patch, i.e. at the exact pose); ``scores`` a dict ``{"map": ...,
     "patch": ...}`` of :func:`travlib.classify.score` (ACC, AUC with bootstrap
-    intervals over runs, ECE) on the samples where the map is known.
+    intervals over runs, ECE) on the samples where the map is known. ``balanced``:
+    the dataset's class-balanced view (the prior the shipped models are calibrated
+    for), else every sample.
     """
     from ..classify import score
     from ._dense import resolve_model
 
     turn = ds.meta.get("label_kind") == "turnable"
-    s = ds.samples
+    idx = ds.indices(balanced=balanced)
+    s = ds.samples.iloc[idx]
     x, y, yaw = s.x_m.to_numpy(), s.y_m.to_numpy(), s.yaw_rad.to_numpy()
     p_map = turn_prob_at(tmap, x, y, yaw) if turn else tmap.prob_at(x, y, yaw)
     model = resolve_model(model, "turn-cnn" if turn else "cnn")
-    p_patch = model.predict_proba(ds.patches)
+    p_patch = model.predict_proba(ds.patches[idx]) if len(idx) else np.empty(0)
     out = s[["run_id", "x_m", "y_m", "yaw_rad"]].copy()
-    out["label"] = ds.labels
+    out["label"] = ds.labels[idx]
     out["p_map"] = p_map
     out["p_patch"] = p_patch
     known = np.isfinite(p_map)

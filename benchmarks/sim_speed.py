@@ -8,7 +8,9 @@ terrains when that is not available) with
   iterations, cylinder wheels, the whole 512 x 512 heightfield), and
 * ``production``: ``PhysicsConfig()`` (the defaults),
 
-plus any ``--candidate`` settings, and prints side by side:
+plus ``reference_tiles`` (the reference with its heightfield built in tiles: a change
+that only perturbs round-off, to show how chaotic the reference itself is near the
+threshold) and any ``--candidate`` settings, and prints side by side:
 
 * simulated robot-seconds per second per core, from each run's process CPU
   time (``x RT/core (cpu)``, robust to other load on the machine) and from its
@@ -17,9 +19,15 @@ plus any ``--candidate`` settings, and prints side by side:
   times include building the world and settling;
 * label agreement with the reference on the same runs: the paper's label
   (traversable iff the displacement from ``t`` to ``t + 1 s`` projected on the
-  heading at ``t`` exceeds 0.12 m; 20 Hz samples, the last 1 s dropped),
+  heading at ``t`` exceeds 0.12 m; 20 Hz samples; the last 1 s dropped, or, for a run
+  that flipped or fell, non-traversable: :func:`travlib.sim.labels.traversability_labels`),
   compared sample by sample on the samples both runs have, over the runs
-  that neither setting excluded; also how often the end reasons agree.
+  that neither setting excluded (physics failures); also how often the end reasons agree.
+  Agreement is split by the reference's class and into *clear* samples (reference
+  progress more than ``--clear-margin`` = 3 cm from d) and *marginal* ones.
+
+The runs follow the datasets' protocol (``RunConfig()`` defaults: 20 s straight runs,
+start poses where the footprint can rest).
 
 Usage::
 
@@ -47,18 +55,18 @@ import numpy as np
 
 from travlib.heightmap import Heightmap
 from travlib.sim import (
+    FAILURE_REASONS,
     PhysicsConfig,
     RunConfig,
-    forward_progress_m,
     is_turnable,
     sample_start_pose,
     simulate_run,
     turn_window_s,
     turned_angle_rad,
 )
+from travlib.sim.labels import LabelConfig, traversability_labels
 
-LABEL_HORIZON_S = 1.0
-LABEL_THRESHOLD_M = 0.12
+LABELS = LabelConfig()
 
 
 # ------------------------------------------------------------------- terrains
@@ -118,8 +126,11 @@ def _run_one(task: tuple) -> dict:
            "sim_time_s": result.sim_time_s, "cpu_time_s": result.cpu_time_s,
            "wall_time_s": result.wall_time_s}
     if mode == "straight":
-        progress = forward_progress_m(result.poses, LABEL_HORIZON_S)
-        out["labels"] = (progress[~np.isnan(progress)] > LABEL_THRESHOLD_M).tolist()
+        progress, labels = traversability_labels(result.poses, LABELS,
+                                                 failed=result.end_reason in FAILURE_REASONS)
+        known = ~np.isnan(progress)
+        out["labels"] = labels[known].tolist()
+        out["progress_m"] = np.round(progress[known], 4).tolist()
     else:
         out["turned_deg"] = round(math.degrees(turned_angle_rad(result.poses, turn_window_s(config))), 2)
         out["labels"] = [is_turnable(result)]
@@ -149,13 +160,15 @@ def _ratio(a: int, b: int) -> float | None:
     return round(a / b, 4) if b else None
 
 
-def summarise(results: dict[str, list[dict]], reference: str = "reference") -> dict:
+def summarise(results: dict[str, list[dict]], reference: str = "reference",
+              clear_margin_m: float = 0.03) -> dict:
     """Speed per setting and agreement of each setting with ``reference``: straight runs
     (traversability labels, and the speed figures) and turn runs (turnability)."""
     out = {}
     for name, all_runs in results.items():
         out[name] = _summarise_straight([r for r in all_runs if r["mode"] == "straight"],
-                                        [r for r in results[reference] if r["mode"] == "straight"])
+                                        [r for r in results[reference] if r["mode"] == "straight"],
+                                        clear_margin_m)
         turns = [r for r in all_runs if r["mode"] != "straight"]
         ref_turns = [r for r in results[reference] if r["mode"] != "straight"]
         if turns:
@@ -172,29 +185,39 @@ def summarise(results: dict[str, list[dict]], reference: str = "reference") -> d
     return out
 
 
-def _summarise_straight(runs: list[dict], ref: list[dict]) -> dict:
-    """Speed and traversability-label agreement of straight runs against ``ref``."""
+def _summarise_straight(runs: list[dict], ref: list[dict], clear_margin_m: float) -> dict:
+    """Speed and traversability-label agreement of straight runs against ``ref``, per reference
+    class, on clear samples (reference progress farther than ``clear_margin_m`` from d) and
+    marginal ones."""
     sim = sum(r["sim_time_s"] for r in runs)
     cpu = sum(r["cpu_time_s"] for r in runs)
     wall = sum(r["wall_time_s"] for r in runs)
     same = compared = both_valid = same_end = 0
-    per_class = {True: [0, 0], False: [0, 0]}                 # reference label -> [same, compared]
+    # (reference label, clear) -> [same, compared]
+    per = {(c, k): [0, 0] for c in (True, False) for k in (True, False)}
     for a, b in zip(ref, runs, strict=True):
         same_end += a["end_reason"] == b["end_reason"]
         if a["excluded"] or b["excluded"]:
             continue
         both_valid += 1
         n = min(len(a["labels"]), len(b["labels"]))
-        for x, y in zip(a["labels"][:n], b["labels"][:n], strict=True):
+        for x, y, p in zip(a["labels"][:n], b["labels"][:n], a["progress_m"][:n], strict=True):
+            key = (x, abs(p - LABELS.threshold_m) > clear_margin_m)
             same += x == y
-            per_class[x][0] += x == y
-            per_class[x][1] += 1
+            per[key][0] += x == y
+            per[key][1] += 1
         compared += n
     all_labels = [x for r in runs for x in r["labels"]]
     ends: dict[str, int] = {}
     for r in runs:
         ends[r["end_reason"]] = ends.get(r["end_reason"], 0) + 1
-    return {
+
+    def agree(cls: bool, clear: bool | None = None) -> tuple[float | None, int]:
+        keys = [(cls, k) for k in (True, False) if clear is None or k == clear]
+        s, n = sum(per[k][0] for k in keys), sum(per[k][1] for k in keys)
+        return _ratio(s, n), n
+
+    summary = {
         "runs": len(runs), "sim_time_s": round(sim, 2), "cpu_time_s": round(cpu, 2),
         "wall_time_s": round(wall, 2),
         "x_realtime_per_core_cpu": round(sim / cpu, 2) if cpu else None,
@@ -205,11 +228,26 @@ def _summarise_straight(runs: list[dict], ref: list[dict]) -> dict:
         "excluded_runs": sum(r["excluded"] for r in runs),
         "runs_valid_in_both": both_valid, "compared_samples": compared,
         "label_agreement": round(same / compared, 4) if compared else None,
-        "agreement_on_ref_traversable": _ratio(*per_class[True]),
-        "agreement_on_ref_non_traversable": _ratio(*per_class[False]),
-        "ref_non_traversable_samples": per_class[False][1],
         "end_reason_agreement": round(same_end / len(runs), 4) if runs else None,
     }
+    for cls, label in ((True, "traversable"), (False, "non_traversable")):
+        for clear, part in ((None, ""), (True, "_clear"), (False, "_marginal")):
+            value, n = agree(cls, clear)
+            summary[f"agreement_on_ref_{label}{part}"] = value
+            summary[f"ref_{label}{part}_samples"] = n
+    return summary
+
+
+#: The fidelity and speed targets (issue "datasets that teach"), checked by :func:`targets`.
+TARGETS = {"agreement_on_ref_traversable_clear": 0.98, "agreement_on_ref_non_traversable_clear": 0.98,
+           "agreement_on_ref_non_traversable": 0.90, "x_realtime_per_core_cpu": 20.0}
+
+
+def targets(summary: dict, setting: str = "production") -> dict:
+    """Each target of :data:`TARGETS` with the measured value and whether it holds."""
+    s = summary[setting]
+    return {k: {"target": v, "measured": s.get(k), "holds": s.get(k) is not None and s[k] >= v}
+            for k, v in TARGETS.items()}
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -220,7 +258,11 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--workers", type=int, default=min(2, os.cpu_count() or 1),
                         help="worker processes, one core each (default 2)")
     parser.add_argument("--max-duration", type=float, default=RunConfig().max_duration_s,
-                        help="max_duration_s of each run [s]")
+                        help="max_duration_s of each run [s] (default: the datasets' 20 s)")
+    parser.add_argument("--clear-margin", type=float, default=0.03,
+                        help="a sample is clear when the reference progress is this far from d [m]")
+    parser.add_argument("--no-reference-tiles", action="store_true",
+                        help="skip the reference-against-reference run with a tiled heightfield")
     parser.add_argument("--terrains", choices=("training", "numpy"), default="training",
                         help="training set (travlib.terrain) or numpy test terrains")
     parser.add_argument("--turn-runs", type=int, default=None,
@@ -235,6 +277,10 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
 
     settings = {"reference": PhysicsConfig.reference(), "production": PhysicsConfig()}
+    if not args.no_reference_tiles:
+        settings = {"reference": settings["reference"],
+                    "reference_tiles": replace(PhysicsConfig.reference(), crop=True),
+                    "production": settings["production"]}
     for i, text in enumerate(args.candidate):
         settings[f"candidate{i + 1}"] = parse_candidate(text)
     base = RunConfig(max_duration_s=args.max_duration)
@@ -275,7 +321,7 @@ def main(argv: list[str] | None = None) -> int:
     fresh = {(r["setting"], r["terrain"], tuple(r["pose"]), r["mode"]): r for r in done}
     results = {name: [fresh.get((name,) + key(k, pose, mode)) or reused[key(k, pose, mode)]
                       for k, pose, mode in jobs] for name in settings}
-    summary = summarise(results)
+    summary = summarise(results, clear_margin_m=args.clear_margin)
 
     print(f"{args.runs} straight runs (seed {args.seed}, max {args.max_duration:g} s) and "
           f"{n_turn} turn runs on {len(terrains)} terrains ({args.terrains}); {args.workers} workers, "
@@ -294,9 +340,9 @@ def main(argv: list[str] | None = None) -> int:
             ("excluded runs", lambda n: summary[n]["excluded_runs"]),
             ("label agreement", lambda n: summary[n]["label_agreement"]),
             ("  on samples", lambda n: summary[n]["compared_samples"]),
-            ("  on ref traversable", lambda n: summary[n]["agreement_on_ref_traversable"]),
-            ("  on ref non-trav.", lambda n: (f'{summary[n]["agreement_on_ref_non_traversable"]} '
-                                             f'of {summary[n]["ref_non_traversable_samples"]}')),
+            *[(f"  ref {c[:8]}{p.replace('_', ' ')}", lambda n, c=c, p=p: (
+                f'{summary[n][f"agreement_on_ref_{c}{p}"]} of {summary[n][f"ref_{c}{p}_samples"]}'))
+              for c in ("traversable", "non_traversable") for p in ("", "_clear", "_marginal")],
             ("end reason agreement", lambda n: summary[n]["end_reason_agreement"]),
             ("end reasons", lambda n: ", ".join(f"{k} {v}" for k, v in summary[n]["end_reasons"].items()))]
     if n_turn:
@@ -307,10 +353,13 @@ def main(argv: list[str] | None = None) -> int:
     width = max(28, *(len(str(fn(n))) + 2 for _, fn in rows for n in settings))
     for label, fn in rows:
         print(f"{label:<22}" + "".join(f"{str(fn(n)):<{width}}" for n in settings))
+    checks = targets(summary)
+    print("\ntargets (production): " + ", ".join(
+        f"{k} {v['measured']} {'>=' if v['holds'] else '<'} {v['target']}" for k, v in checks.items()))
     if args.json:
         with open(args.json, "w") as f:
             json.dump({"args": vars(args), "settings": {n: s.to_dict() for n, s in settings.items()},
-                       "summary": summary, "runs": results}, f, indent=1)
+                       "summary": summary, "targets": checks, "runs": results}, f, indent=1)
     return 0
 
 

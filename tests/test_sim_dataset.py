@@ -368,3 +368,27 @@ def test_balanced_view_is_half_and_half_and_seeded(baseline):
     assert not np.array_equal(baseline.balanced_indices(7), baseline.balanced_indices(8))
     assert np.array_equal(baseline.indices(), np.arange(len(baseline)))
     assert np.array_equal(baseline.indices(balanced=True, seed=7), baseline.balanced_indices(7))
+
+
+def test_dataset_checks_report_every_target(baseline):
+    from travlib.sim.dataset import DATASET_TARGETS, dataset_checks
+
+    table = dataset_checks({"training": baseline, "evaluation_turn": baseline})
+    assert {"training: non-traversable fraction", "training: stop sites",
+            "evaluation_turn: turnable fraction", "training: physics failures per run"} <= set(table.index)
+    row = table.loc["training: non-traversable fraction"]
+    lo, hi = DATASET_TARGETS["non_traversable_fraction"]
+    assert row["measured"] == pytest.approx(baseline.meta["counts"]["negative_fraction"], abs=1e-4)
+    assert row["holds"] == (lo <= row["measured"] <= hi)
+    assert table.loc["training: stop sites", "measured"] == baseline.meta["counts"]["stop_sites"]
+
+
+def test_stop_site_table_sums_to_the_negative_samples(baseline):
+    sites = baseline.stop_site_table()
+    neg = baseline.samples[~baseline.samples["label"]]
+    assert len(sites) == baseline.meta["counts"]["stop_sites"] and sites["samples"].sum() == len(neg)
+    assert np.allclose(sites["seconds"], sites["samples"] / 20.0)
+    first = sites.iloc[0]
+    members = neg[neg["stop_site"] == first["stop_site"]]
+    assert first["x_m"] == pytest.approx(members["x_m"].mean())
+    assert first["run_id"] == members["run_id"].iloc[0]

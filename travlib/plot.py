@@ -139,6 +139,17 @@ def label_legend(ax, loc="upper right"):
     return ax
 
 
+def plot_stop_sites(sites, ax=None, size: float = 40.0, label: str | None = "stop site"):
+    """Mark where the robot was stopped: one marker per stop site (a row of
+    :meth:`travlib.sim.dataset.Dataset.stop_site_table`: ``x_m, y_m, seconds``), its area growing
+    with the time spent there."""
+    ax = _axes(ax)
+    if len(sites):
+        ax.scatter(sites["x_m"], sites["y_m"], s=size * np.sqrt(np.maximum(sites["seconds"], 0.05)),
+                   marker="X", color="#d62728", edgecolor="white", linewidth=0.7, zorder=4, label=label)
+    return ax
+
+
 def plot_patch(patch, ax=None, side_m: float = 1.2, vmax_m: float | None = None, title: str | None = None):
     """Draw a robot-centred patch: forward is to the right, the robot's left is up, centre = 0 m."""
     ax = _axes(ax)

@@ -148,8 +148,9 @@ class RunConfig:
     turn_angle_rad, turn_window_factor : float
         The turn-in-place rule (module docstring): at least ``turn_angle_rad`` within
         ``turn_window_factor`` times the no-slip turning time.
-    robot : str
-        Name in :data:`travlib.sim.robots.ROBOTS`.
+    robot : str or RobotSpec
+        Name in :data:`travlib.sim.robots.ROBOTS` (or a :class:`RobotSpec`, for a study of a
+        variant such as :func:`travlib.sim.behaviour.behaviour_table`'s torque limits).
     physics : PhysicsConfig
         Physics settings (production defaults).
     """

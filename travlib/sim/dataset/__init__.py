@@ -81,6 +81,7 @@ from ._spec import (  # noqa: F401
     terrains_digest,
 )
 from ._storage import (  # noqa: F401
+    DATASET_TARGETS,
     FORMAT_VERSION,
     META,
     PATCH_DTYPE,
@@ -93,8 +94,9 @@ from ._storage import (  # noqa: F401
     SPEC,
     TRAJECTORIES,
     Dataset,
+    dataset_checks,
     load_dataset,
 )
 
-__all__ = ["DATASET_KINDS", "Dataset", "DatasetSpec", "cached_dataset", "dataset_spec", "generate_dataset",
-           "load_dataset", "spec_terrains"]
+__all__ = ["DATASET_KINDS", "DATASET_TARGETS", "Dataset", "DatasetSpec", "cached_dataset", "dataset_checks",
+           "dataset_spec", "generate_dataset", "load_dataset", "spec_terrains"]

@@ -318,6 +318,21 @@ class Dataset:
 
         return {t["name"]: load_geotiff(self.folder / t["file"]) for t in self.meta["terrains"]}
 
+    def stop_site_table(self):
+        """One row per stop site: ``stop_site, run_id, terrain``, the mean position ``x_m, y_m`` of its
+        samples, their count ``samples`` and the time ``seconds`` the robot spent there (pandas
+        DataFrame, in site order)."""
+        import pandas as pd
+
+        neg = self.samples[self.samples["stop_site"] >= 0]
+        if neg.empty:
+            columns = ["stop_site", "run_id", "terrain", "x_m", "y_m", "samples", "seconds"]
+            return pd.DataFrame(columns=columns)
+        rate = float(self.meta["config"]["run"]["sample_rate_hz"])
+        out = neg.groupby("stop_site").agg(run_id=("run_id", "first"), terrain=("terrain", "first"),
+                                          x_m=("x_m", "mean"), y_m=("y_m", "mean"), samples=("x_m", "size"))
+        return out.assign(seconds=out["samples"] / rate).reset_index()
+
     def summary(self) -> dict:
         """One row of figures for tables: label kind, runs, flips and falls, excluded runs (physics
         failures), samples (natural and balanced view), positive fraction, distinct stop sites,
@@ -374,3 +389,38 @@ def load_dataset(folder, spec: DatasetSpec | None = None) -> Dataset:
         raise TravlibError(f"{folder}: {PATCHES} has shape {patches.shape} but {SAMPLES} has {len(samples)} "
                            f"rows of {m} x {m} px patches; the folder is corrupt, generate it again")
     return Dataset(folder=folder, meta=meta, samples=samples, patches=patches)
+
+
+#: What the default profile's datasets are built to reach (``(low, high)``, None: no bound).
+DATASET_TARGETS = {"non_traversable_fraction": (0.35, 0.65), "training_stop_sites": (1000, None),
+                   "evaluation_stop_sites": (300, None), "excluded_run_fraction": (None, 0.01),
+                   "turnable_fraction": (0.3, 0.8)}
+
+
+def dataset_checks(datasets: dict[str, Dataset]):
+    """The :data:`DATASET_TARGETS` of the datasets given (by name, as :func:`dataset_spec` names
+    them): one row per check with the measured value, the target and whether it holds."""
+    import pandas as pd
+
+    rows = []
+
+    def check(what: str, value, target) -> None:
+        lo, hi = target
+        holds = value is not None and (lo is None or value >= lo) and (hi is None or value <= hi)
+        rows.append({"check": what, "measured": None if value is None else round(float(value), 4),
+                     "target": f"{'' if lo is None else lo} .. {'' if hi is None else hi}", "holds": holds})
+
+    for name, ds in datasets.items():
+        c = ds.meta["counts"]
+        if name in ("training", "evaluation"):
+            check(f"{name}: non-traversable fraction", c["negative_fraction"],
+                  DATASET_TARGETS["non_traversable_fraction"])
+            check(f"{name}: stop sites", c["stop_sites"], DATASET_TARGETS[f"{name}_stop_sites"])
+        if name in ("training_turn", "evaluation_turn"):
+            check(f"{name}: turnable fraction", c["positive_fraction"], DATASET_TARGETS["turnable_fraction"])
+        check(f"{name}: physics failures per run", c["excluded_runs"] / max(c["runs"], 1),
+              DATASET_TARGETS["excluded_run_fraction"])
+        target = ds.meta["config"].get("target_samples")
+        if target:
+            check(f"{name}: balanced samples", c["balanced_samples"], (target, None))
+    return pd.DataFrame(rows).set_index("check")

@@ -1,0 +1,27 @@
+"""The behaviour table of simple obstacles (chapter 2)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from travlib.sim.behaviour import BEHAVIOUR_CASES, BehaviourCase, behaviour_strip, behaviour_table
+
+
+def test_strips_have_their_obstacle():
+    wall = behaviour_strip(BehaviourCase("w", "wall", 0.4))
+    assert wall.shape == (150, 300) and wall.heights_m.max() == np.float32(0.4)
+    ramp = behaviour_strip(BehaviourCase("r", "ramp", 30.0))
+    dz = np.diff(ramp.heights_m[0]) / ramp.resolution_m
+    assert np.isclose(dz.max(), np.tan(np.radians(30)), rtol=1e-3) and ramp.heights_m.max() <= 1.0 + 1e-6
+    assert len({c.name for c in BEHAVIOUR_CASES}) == len(BEHAVIOUR_CASES)
+
+
+def test_table_per_torque_limit():
+    cases = (BehaviourCase("40 cm wall", "wall", 0.40), BehaviourCase("3 cm step", "step", 0.03))
+    table = behaviour_table(torques_nm=(20.0, 2.5), cases=cases)
+    assert list(table.columns.get_level_values(0).unique()) == ["20 N m", "2.5 N m"]
+    assert list(table.index) == ["40 cm wall", "3 cm step"]
+    for torque in ("20 N m", "2.5 N m"):
+        assert table.loc["40 cm wall", (torque, "outcome")] == "stalled"
+        assert table.loc["40 cm wall", (torque, "max |pitch| [deg]")] < 30
+        assert table.loc["3 cm step", (torque, "outcome")] == "crossed"

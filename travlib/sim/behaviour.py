@@ -1,0 +1,138 @@
+"""What the simulated robot does on simple obstacles: the table chapter 2 shows.
+
+Each case is a 6 m x 3 m strip at 2 cm/px, flat but for one obstacle across it at
+``x = 3 m`` (a wall, a step, a ramp, a ridge, a ledge, a bar); the robot starts at
+``x = 1 m`` heading ``+x`` (or at an angle) and drives for the run's 20 s. The outcome
+is one of
+
+``crossed``
+    its centre got past the obstacle (``x > 3.5 m`` for the walls, steps and ledges, past
+    the top of a ramp, past a ridge or a bar);
+``stalled``
+    it was still short of that at the end of the run;
+``flipped``, ``fell``
+    the run ended in a flip or a fall (:data:`travlib.sim.run.FAILURE_REASONS`).
+
+:func:`behaviour_table` runs every case for one or more wheel torque limits, e.g. the
+Webots model's 20 N m against travlib's 2.5 N m (:mod:`travlib.sim.robots`).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from ..heightmap import Heightmap
+from .robots import get_robot
+from .run import RunConfig, simulate_run
+
+__all__ = ["BEHAVIOUR_CASES", "BehaviourCase", "behaviour_strip", "behaviour_table", "robot_behaviour"]
+
+_RES_M = 0.02
+_X_M = (np.arange(300) + 0.5) * _RES_M  # a 6 m strip
+
+
+@dataclass(frozen=True)
+class BehaviourCase:
+    """One obstacle: its profile along x, where the robot counts as past it, and the start heading.
+
+    Attributes
+    ----------
+    name : str
+    kind : str
+        ``wall``, ``step``, ``ramp``, ``ridge``, ``ledge`` or ``bar``.
+    size_m : float
+        Height of a wall, step, ridge or bar, depth of a ledge [m]; slope of a ramp [deg].
+    yaw_deg : float
+        Start heading [deg] (0: straight at the obstacle).
+    """
+
+    name: str
+    kind: str
+    size_m: float
+    yaw_deg: float = 0.0
+
+    def heights_m(self, x_m: np.ndarray) -> np.ndarray:
+        """The strip's height profile [m] along ``x_m``."""
+        h = self.size_m
+        if self.kind == "wall":
+            return np.where((x_m > 3.0) & (x_m < 3.3), h, 0.0)
+        if self.kind == "step":
+            return np.where(x_m > 3.0, h, 0.0)
+        if self.kind == "ledge":
+            return np.where(x_m > 3.0, -h, 0.0)
+        if self.kind == "ramp":  # h is the slope [deg]; 1 m of rise, then a plateau
+            t = math.tan(math.radians(h))
+            return np.clip(x_m - 2.0, 0.0, 1.0 / t) * t
+        if self.kind == "ridge":  # a smooth ridge 40 cm across
+            return h * np.exp(-(((x_m - 3.0) / 0.2) ** 2))
+        if self.kind == "bar":  # the paper's bar: 6 cm deep
+            return np.where((x_m > 3.0) & (x_m < 3.06), h, 0.0)
+        raise ValueError(f"unknown behaviour case kind {self.kind!r}")
+
+    @property
+    def past_x_m(self) -> float:
+        """x [m] the robot's centre must pass to have crossed."""
+        if self.kind == "ramp":
+            return 2.0 + 1.0 / math.tan(math.radians(self.size_m)) + 0.3
+        return 3.5
+
+
+#: The cases of the table (chapter 2), in display order.
+BEHAVIOUR_CASES: tuple[BehaviourCase, ...] = (
+    BehaviourCase("40 cm wall, head-on", "wall", 0.40),
+    BehaviourCase("40 cm wall, at 30 deg", "wall", 0.40, yaw_deg=30.0),
+    BehaviourCase("3 cm step", "step", 0.03),
+    BehaviourCase("5 cm step", "step", 0.05),
+    BehaviourCase("10 cm step", "step", 0.10),
+    BehaviourCase("6 cm x 6 cm bar (the paper's)", "bar", 0.06),
+    BehaviourCase("20 deg ramp", "ramp", 20.0),
+    BehaviourCase("25 deg ramp", "ramp", 25.0),
+    BehaviourCase("30 deg ramp", "ramp", 30.0),
+    BehaviourCase("35 deg ramp", "ramp", 35.0),
+    BehaviourCase("25 cm smooth ridge", "ridge", 0.25),
+    BehaviourCase("30 cm smooth ridge", "ridge", 0.30),
+    BehaviourCase("20 cm ledge (down)", "ledge", 0.20),
+    BehaviourCase("50 cm ledge (down)", "ledge", 0.50),
+)
+
+
+def behaviour_strip(case: BehaviourCase) -> Heightmap:
+    """The 6 m x 3 m heightmap of ``case``."""
+    return Heightmap(np.tile(case.heights_m(_X_M), (150, 1)).astype(np.float32), _RES_M, name=case.name)
+
+
+def robot_behaviour(case: BehaviourCase, config: RunConfig | None = None) -> dict:
+    """Outcome, largest ``|pitch|`` [deg], mean forward speed [m/s] and end of one case's run."""
+    config = config or RunConfig()
+    r = simulate_run(behaviour_strip(case), (1.0, 1.5, math.radians(case.yaw_deg)), config)
+    p = r.poses
+    x_max = float(p["x_m"].max())
+    if r.end_reason in ("flipped", "fell"):
+        outcome = r.end_reason
+    else:
+        outcome = "crossed" if x_max > case.past_x_m else "stalled"
+    pitch_deg = math.degrees(float(np.abs(p["pitch_rad"]).max()))
+    speed_mps = float((p["x_m"].iloc[-1] - p["x_m"].iloc[0]) / max(r.sim_time_s, 1e-9))
+    return {"outcome": outcome, "max |pitch| [deg]": round(pitch_deg, 1), "speed [m/s]": round(speed_mps, 3),
+            "end": r.end_reason}
+
+
+def behaviour_table(torques_nm=(20.0, 2.5), cases=BEHAVIOUR_CASES, config: RunConfig | None = None):
+    """One row per case, for each wheel torque limit [N m]: outcome, largest |pitch|, speed.
+
+    Returns a :class:`pandas.DataFrame` with a column level per torque (``"20 N m"``, ...).
+    """
+    import pandas as pd
+
+    config = config or RunConfig()
+    base = get_robot(config.robot)
+    parts = {}
+    for torque in torques_nm:
+        spec = replace(base, name=f"{base.name}@{torque:g}Nm", max_wheel_torque_nm=float(torque))
+        cfg = replace(config, robot=spec)
+        parts[f"{torque:g} N m"] = pd.DataFrame([robot_behaviour(c, cfg) for c in cases],
+                                                index=[c.name for c in cases])
+    return pd.concat(parts, axis=1)

@@ -1,0 +1,39 @@
+"""The hard corner of every terrain family stops the simulated robot (issue: datasets that teach)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from travlib.sim import FAILURE_REASONS, RunConfig, sample_start_pose, simulate_run
+from travlib.sim.labels import traversability_labels
+from travlib.terrain import SET_FAMILIES, TerrainConfig, generate_terrain
+
+
+def negative_fraction(result) -> float:
+    """Share of the run's labelled poses that are non-traversable."""
+    progress, label = traversability_labels(result.poses, failed=result.end_reason in FAILURE_REASONS)
+    known = ~np.isnan(progress)
+    return float(1 - label[known].mean()) if known.any() else 0.0
+
+
+@pytest.mark.parametrize("family", SET_FAMILIES)
+def test_a_family_at_its_hard_corner_stops_the_robot(family):
+    hm = generate_terrain(TerrainConfig(family, seed=0))
+    hard = np.zeros(hm.shape, bool)
+    hard[-180:, -180:] = True                                 # x, y > 6.5 m: both features near full strength
+    rng = np.random.default_rng(0)
+    config = RunConfig()
+    starts = [sample_start_pose(hm, config, rng, valid_mask=hard) for _ in range(3)]
+    fractions = [negative_fraction(simulate_run(hm, start, config)) for start in starts]
+    assert max(fractions) >= 0.3 and np.mean(fractions) >= 0.2, fractions
+
+
+def test_the_easy_corner_is_flat_and_traversable():
+    hm = generate_terrain(TerrainConfig("mixed", seed=0))
+    assert np.abs(hm.heights_m[:25, :25]).max() < 1e-6       # x, y < 0.49 m: the ramps are still 0
+    easy = np.zeros(hm.shape, bool)
+    easy[:60, :60] = True                                     # x, y < 1.2 m: the features are small
+    config = RunConfig(max_duration_s=4.0)
+    run = simulate_run(hm, sample_start_pose(hm, config, 1, valid_mask=easy), config)
+    assert negative_fraction(run) == 0.0

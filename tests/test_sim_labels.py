@@ -135,3 +135,12 @@ def test_driving_off_a_50cm_ledge_gives_non_traversable_samples_before_the_fall(
     before = t > t[-1] - 1.0
     assert not label[before].any() and label[t < 2.0].all()
     assert (progress[before] > 0).any()                    # it was moving forward, into the fall
+
+
+def test_a_turn_cut_short_by_a_flip_is_not_turnable():
+    t = np.arange(30) / RATE                                  # 1.5 s, far short of the window
+    poses = run(0 * t, 0 * t, 0.2 * t)                        # turned 0.29 rad before the event
+    turned, label = turnability_labels(poses, "turn_ccw", failed=True)
+    assert turned[0] == pytest.approx(0.2 * t[-1]) and not label[0]
+    turned, label = turnability_labels(poses, "turn_ccw")     # cut short by the edge: no label
+    assert np.isnan(turned[0]) and not label.any()

@@ -30,8 +30,9 @@ Turnability (turn-in-place runs)
     (45 degrees, the paper's rule) in the commanded direction within
     :func:`travlib.sim.run.turn_window_s` (4 x the no-slip turning time: 4.1 s for
     the P3-AT at 0.15 m/s), measured by :func:`travlib.sim.run.turned_angle_rad`
-    (the rule of :func:`travlib.sim.run.is_turnable`). One sample per run: the
-    later poses of a turn run are mid-turn, not at rest, and have no label.
+    (the rule of :func:`travlib.sim.run.is_turnable`); a turn that ends in a flip or a
+    fall before reaching the angle is not turnable. One sample per run: the later
+    poses of a turn run are mid-turn, not at rest, and have no label.
 
 Both functions return one value per pose: the measured quantity (NaN where
 unlabelled) and a boolean label (False where unlabelled).
@@ -162,7 +163,8 @@ def stop_sites(x_m, y_m, negative, radius_m: float = LabelConfig().stop_site_rad
     return out
 
 
-def turnability_labels(poses, mode: str, config: RunConfig | None = None) -> tuple[np.ndarray, np.ndarray]:
+def turnability_labels(poses, mode: str, config: RunConfig | None = None,
+                       failed: bool = False) -> tuple[np.ndarray, np.ndarray]:
     """Turnability of the start pose of one turn-in-place run.
 
     Parameters
@@ -174,6 +176,9 @@ def turnability_labels(poses, mode: str, config: RunConfig | None = None) -> tup
     config : RunConfig, optional
         ``turn_angle_rad`` and the window (:func:`travlib.sim.run.turn_window_s`); default
         ``RunConfig()``.
+    failed : bool
+        The run ended in a flip or a fall: unless it had already turned far enough, its start
+        pose is not turnable.
 
     Returns
     -------
@@ -198,7 +203,7 @@ def turnability_labels(poses, mode: str, config: RunConfig | None = None) -> tup
     sign = 1.0 if mode == "turn_ccw" else -1.0
     angle = sign * turned_angle_rad(poses, window)
     # a run cut short (left the map's margin) is labelled only if it got there already
-    if t[-1] - t[0] >= window - 1.0 / config.sample_rate_hz or angle >= config.turn_angle_rad:
+    if t[-1] - t[0] >= window - 1.0 / config.sample_rate_hz or angle >= config.turn_angle_rad or failed:
         turned[0] = angle
         label[0] = angle >= config.turn_angle_rad
     return turned, label

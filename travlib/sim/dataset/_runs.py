@@ -94,7 +94,8 @@ def label_run(result: dict, terrain: Heightmap, spec: DatasetSpec) -> dict:
         value, label = traversability_labels(poses, spec.labels,
                                              failed=result["end_reason"] in FAILURE_REASONS)
     else:
-        value, label = turnability_labels(poses, result["mode"], spec.run)
+        value, label = turnability_labels(poses, result["mode"], spec.run,
+                                          failed=result["end_reason"] in FAILURE_REASONS)
     labelled = ~np.isnan(value)
     valid = np.zeros(n, dtype=bool)
     idx = np.nonzero(labelled)[0]

@@ -117,7 +117,8 @@ def run(args) -> dict:
         "map": {"name": hm.name, "shape": list(hm.shape), "resolution_m": hm.resolution_m,
                 "reference_crop": small.name, "orientations": k, "stride_m": s,
                 "model": {"kind": model.kind, "provisional": bool(model.card.get("provisional", False))}},
-        "shared": {"runs": shared, "best_ms_per_m2": min(ms), "median_ms_per_m2": float(np.median(ms))},
+        "shared": {"runs": shared, "best_ms_per_m2": min(ms), "median_ms_per_m2": float(np.median(ms)),
+                   "best_cpu_ms_per_m2": min(f["cpu_ms_per_m2"] for f in shared)},
         "turnability_8_headings": turn_fig,
         "per_patch": per_patch,
         "speedup_vs_per_patch": round(per_patch["ms_per_m2"] / min(ms), 1),
@@ -126,21 +127,32 @@ def run(args) -> dict:
         "target_met": bool(min(ms) <= TARGET_MS_PER_M2),
     }
     if args.large:
-        result["large_map"] = large_map(args)
+        result["large_map"] = large_map()
     return result
 
 
-def large_map(args) -> dict:
+def large_map() -> dict:
     """Map a 100 m x 100 m, 2 cm map in a child process under ``/usr/bin/time -v``."""
+    load = os.getloadavg()
     cmd = ["/usr/bin/time", "-v", sys.executable, __file__, "--large-child"]
     proc = subprocess.run(cmd, capture_output=True, text=True)
     if proc.returncode != 0:
         raise RuntimeError(f"large-map child failed:\n{proc.stderr[-3000:]}")
-    child = json.loads(proc.stdout.strip().splitlines()[-1])
-    rss_kb = int(re.search(r"Maximum resident set size \(kbytes\): (\d+)", proc.stderr).group(1))
-    child["peak_rss_gb"] = round(rss_kb / 1024 ** 2, 3)
-    child["limit_gb"] = 4.0
-    child["within_limit"] = child["peak_rss_gb"] <= 4.0
+    return parse_large(proc.stdout, proc.stderr, load)
+
+
+def parse_large(stdout: str, stderr: str, load_before) -> dict:
+    """The child's JSON line plus the peak memory and CPU share reported by ``/usr/bin/time -v``."""
+    child = json.loads(stdout.strip().splitlines()[-1])
+    rss_kb = int(re.search(r"Maximum resident set size \(kbytes\): (\d+)", stderr).group(1))
+    cpu = re.search(r"Percent of CPU this job got: (\d+)%", stderr)
+    user = re.search(r"User time \(seconds\): ([\d.]+)", stderr)
+    gb = rss_kb / 1024 ** 2
+    child.update(peak_rss_gb=round(gb, 3), limit_gb=4.0, within_limit=gb <= 4.0,
+                 cpu_percent=int(cpu.group(1)) if cpu else None,
+                 user_cpu_s=float(user.group(1)) if user else None,
+                 load_average_before=[round(v, 2) for v in load_before],
+                 measured_unix_s=round(time.time()))
     return child
 
 
@@ -174,18 +186,26 @@ def main(argv=None) -> int:
     p.add_argument("--stride-m", type=float, default=0.1)
     p.add_argument("--repeats", type=int, default=3)
     p.add_argument("--large", action="store_true", help="also the 100 m x 100 m memory run (minutes)")
+    p.add_argument("--large-only", action="store_true",
+                   help="only the 100 m x 100 m run, merged into the --json file")
     p.add_argument("--large-child", action="store_true", help=argparse.SUPPRESS)
     p.add_argument("--json", metavar="PATH", help="write the results here")
     args = p.parse_args(argv)
     if args.large_child:
         print(json.dumps(large_child()))
         return 0
-    result = run(args)
+    from pathlib import Path
+
+    previous = json.loads(Path(args.json).read_text()) if args.json and Path(args.json).exists() else {}
+    if args.large_only:
+        result = {**previous, "large_map": large_map()}
+    else:
+        result = run(args)
+        if "large_map" not in result and "large_map" in previous:
+            result["large_map"] = previous["large_map"]  # kept from its own (earlier) run, dated inside
     text = json.dumps(result, indent=1)
     print(text)
     if args.json:
-        from pathlib import Path
-
         Path(args.json).write_text(text + "\n")
     return 0
 

@@ -19,6 +19,8 @@ PAPER_COSTS = {
     "dataset_s": 24 * 3600.0,  # "about one day" for the 450k training samples
     "dataset_samples": 450_000,
     "training_s": 3600.0,  # "about 1 hour on a single NVidia Tesla K80 GPU"
+    # 100 epochs of 100 batches of 150 samples (the paper's code) in that hour
+    "training_samples_per_s": 100 * 100 * 150 / 3600.0,
     "inference_ms_per_m2": 350.0,  # 3200 patches on an Intel i7 CPU
     "robot_speed_mps": 0.1,  # in the cost estimate of simulating 1 m^2
     "simulate_m2_s": 320.0,  # 32 one-metre trajectories at 0.1 m/s and 1x real time

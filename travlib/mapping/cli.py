@@ -19,10 +19,11 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import sys
 import tempfile
 from pathlib import Path
 
-from ._dense import MappingError
+from ._dense import MappingError, choose_method
 
 
 def _model_arg(text: str | None):
@@ -64,6 +65,10 @@ def _cmd_map(args: argparse.Namespace) -> int:
     hm = heightmap_from_args(args.heightmap, args)
     model = _model_arg(args.model)
     turn = False if args.no_turn else _model_arg(args.turn_model)
+    for m in (model, turn):
+        if m not in (None, False) and choose_method(m) == "per-patch":
+            print(f"travlib: note: the {m.kind} model is not an offset-invariant CNN: evaluating every patch "
+                  "one by one (exact, much slower)", file=sys.stderr)
     tmap = dense_map(hm, model, turn, orientations=args.orientations, stride_m=args.stride_m,
                      scheduler=args.scheduler, progress=not args.json)
     if args.png:

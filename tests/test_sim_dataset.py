@@ -295,7 +295,7 @@ def test_cached_dataset_is_keyed_by_spec_and_file_contents(spec, tmp_path, monke
     assert ds.folder == cache_root() / "dataset" / dsm.config_hash(dsm.cache_key(small))
     quarry = dataset_spec("quarry")                      # a registered map: keyed by its heights too
     digest = terrains_digest(spec_terrains(quarry))
-    assert dsm.cache_key(quarry) == {"spec": quarry, "terrains_sha256": digest}
+    assert dsm.cache_key(quarry) == {"spec": quarry, "terrains_sha256": digest, "format": dsm.FORMAT_VERSION}
 
     def boom(*a, **k):
         raise AssertionError("should not simulate")

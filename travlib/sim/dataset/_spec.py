@@ -211,10 +211,14 @@ def terrains_digest(terrains: list[Heightmap]) -> str:
 
 
 def cache_key(spec: DatasetSpec) -> dict:
-    """What the cache entry of ``spec`` is keyed by: the spec and the digest of its terrains.
+    """What the cache entry of ``spec`` is keyed by: the spec, the digest of its terrains and the
+    dataset format.
 
     The spec names its sources but not their contents: a changed terrain generator, an edited
     map file or heightmap file changes the digest (:func:`terrains_digest`), so the cache gives a
-    new entry, never a stale dataset.
+    new entry, never a stale dataset. The format (:data:`~travlib.sim.dataset.FORMAT_VERSION`)
+    is raised whenever the files or the labelling rules change.
     """
-    return {"spec": spec, "terrains_sha256": terrains_digest(spec_terrains(spec))}
+    from ._storage import FORMAT_VERSION
+
+    return {"spec": spec, "terrains_sha256": terrains_digest(spec_terrains(spec)), "format": FORMAT_VERSION}

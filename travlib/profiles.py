@@ -34,9 +34,12 @@ class Profile:
     training_terrains, evaluation_terrains : int
         How many terrains of each named set are used (the sets hold 30 and 10).
     training_samples, evaluation_samples : int
-        Target sizes of the training and synthetic evaluation datasets [samples].
+        Target sizes of the class-balanced views of the training and synthetic evaluation
+        datasets [samples] (the natural views are larger). The default profile's 150k / 50k
+        are what it takes to reach 1,000 / 300 distinct stop sites: a 20 s run is stopped in
+        about two places.
     real_samples : int
-        Target size of each real-map evaluation dataset [samples].
+        Target size of the balanced view of each real-map evaluation dataset [samples].
     turn_runs : int
         Turn-in-place runs per dataset.
     workers : int
@@ -72,8 +75,8 @@ PROFILES: dict[str, Profile] = {
     "smoke": Profile("smoke", training_terrains=4, evaluation_terrains=2, training_samples=1_500,
                      evaluation_samples=600, real_samples=300, turn_runs=8, workers=1,
                      cnn_epochs=2, cnn_samples_per_epoch=1_024, plan_checks=6),
-    "default": Profile("default", training_terrains=30, evaluation_terrains=10, training_samples=60_000,
-                       evaluation_samples=20_000, real_samples=5_000, turn_runs=300,
+    "default": Profile("default", training_terrains=30, evaluation_terrains=10, training_samples=150_000,
+                       evaluation_samples=50_000, real_samples=5_000, turn_runs=300,
                        cnn_epochs=12, cnn_samples_per_epoch=15_000),
     "paper": Profile("paper", training_terrains=30, evaluation_terrains=10, training_samples=450_000,
                      evaluation_samples=150_000, real_samples=100_000, turn_runs=3_000,

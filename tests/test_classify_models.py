@@ -39,11 +39,13 @@ def wall_patches(labels: np.ndarray, rng, size_px: int = 60) -> np.ndarray:
 
 def write_dataset(folder, *, n_runs: int = 16, per_run: int = 25, seed: int = 0,
                   label_kind: str = "traversable", size_px: int = 60, side_m: float = 1.2,
-                  robot: str = "p3at", terrains: int = 4, name: str = "fake", positive: float = 0.6):
-    """A dataset folder that :func:`travlib.sim.dataset.load_dataset` accepts, with wall patches."""
+                  robot: str = "p3at", terrains: int = 4, name: str = "fake", positive: float = 0.6,
+                  make=None):
+    """A dataset folder that :func:`travlib.sim.dataset.load_dataset` accepts, with wall patches
+    (or ``make(n, rng) -> (labels, patches)``)."""
     rng = np.random.default_rng(seed)
     n = n_runs * per_run
-    labels = rng.random(n) < positive
+    labels, patches = make(n, rng) if make is not None else (rng.random(n) < positive, None)
     run = np.repeat(np.arange(n_runs), per_run)
     samples = pd.DataFrame({"run_id": run, "terrain": [f"t{r % terrains}" for r in run],
                             "mode": "straight" if label_kind == "traversable" else "turn",
@@ -52,7 +54,9 @@ def write_dataset(folder, *, n_runs: int = 16, per_run: int = 25, seed: int = 0,
                             "label": labels, label_kind: labels, "stop_site": np.where(labels, -1, run)})
     folder.mkdir(parents=True, exist_ok=True)
     samples.to_parquet(folder / "samples.parquet")
-    np.save(folder / "patches.npy", wall_patches(labels, rng, size_px).astype(np.float16))
+    if patches is None:
+        patches = wall_patches(labels, rng, size_px)
+    np.save(folder / "patches.npy", np.asarray(patches).astype(np.float16))
     meta = {"kind": "dataset", "format": FORMAT_VERSION, "name": name,
             "config_hash": f"{name}-{seed}-{size_px}", "seed": seed, "robot": robot,
             "label_kind": label_kind, "terrains_sha256": "fake",

@@ -9,12 +9,17 @@ Models (one interface, chosen by name in :data:`MODEL_KINDS`)
     class). :func:`make_model`, :func:`train_model`, ``model.fit(split)``,
     ``model.predict_proba(patches)``, :func:`save_model` / ``model.save``,
     :func:`load_model`, :func:`shipped_model`; :class:`ModelError` for bad files and
-    mismatches.
+    mismatches. ``model.raw_proba`` (before calibration), ``model.proba_pair``.
+Calibration
+    :data:`CALIBRATIONS` (``"natural"``, the default: temperature and bias fitted on the natural
+    class mix of the validation split; ``"balanced-temperature"``; ``"none"``), see
+    :mod:`travlib.classify._calibration`; :func:`fit_temperature_bias`, :func:`shift_prior`.
 Data
     :class:`SplitConfig`, :func:`make_split` (balance, validation held out by terrain or
     run), :func:`resolve_dataset`.
 Evaluation
     :func:`evaluate` (ACC, AUC with bootstrap intervals over runs, ECE, per dataset),
+    :func:`calibration_table` (ECE and mean P before and after calibration, natural and balanced),
     :data:`PAPER_TABLE_I`, :data:`PAPER_TURNABILITY`, :func:`bars_test` (the Bars test in
     simulation), :func:`train_suite` (every model of chapter 4); the metrics of
     :mod:`travlib.classify._metrics` (:func:`score`, :func:`expected_calibration_error`,
@@ -40,6 +45,7 @@ from ._base import (
     shipped_model,
     shipped_model_path,
 )
+from ._calibration import CALIBRATIONS
 from ._classic import (
     BaselineConfig,
     BaselineModel,
@@ -69,19 +75,29 @@ from ._features import (
     geometric_features,
     hog_features,
 )
-from ._metrics import bootstrap_ci, expected_calibration_error, fit_temperature, reliability_curve, score
+from ._metrics import (
+    bootstrap_ci,
+    expected_calibration_error,
+    fit_temperature,
+    fit_temperature_bias,
+    reliability_curve,
+    score,
+    shift_prior,
+)
 from ._net import TraversabilityNet
 from ._plot import plot_bars_test, plot_patch_gallery, plot_reliability, plot_roc, plot_training_curves
-from ._train import SUITE, train_model, train_suite, training_config
+from ._train import FEATURE_MODEL_SAMPLES, SUITE, train_model, train_suite, training_config
 
-__all__ = ["BaselineConfig", "BaselineModel", "CNNConfig", "CNNModel", "GEOMETRIC_FEATURES",
+__all__ = ["BaselineConfig", "BaselineModel", "CALIBRATIONS", "CNNConfig", "CNNModel",
+           "FEATURE_MODEL_SAMPLES", "GEOMETRIC_FEATURES",
            "GeometricConfig", "GeometricModel", "GeometryConfig", "HogConfig", "HogForestConfig",
            "HogForestModel", "MODEL_KINDS", "Model", "ModelError", "PAPER_TABLE_I", "PAPER_TURNABILITY",
            "SHIPPED_FILES", "SUITE", "SplitConfig", "TABLE_I_DATASETS", "TrainingSplit",
            "TraversabilityNet", "TurnCNNConfig", "TurnCNNModel", "bars_test", "bootstrap_ci",
            "calibration_table", "check_targets", "describe_patches", "evaluate", "evaluation_table",
-           "expected_calibration_error", "find_bars", "fit_temperature", "geometric_features",
+           "expected_calibration_error", "find_bars", "fit_temperature", "fit_temperature_bias",
+           "geometric_features",
            "hog_features", "load_model", "make_model", "make_split", "model_class", "plot_bars_test",
            "plot_patch_gallery", "plot_reliability", "plot_roc", "plot_training_curves", "predict_dataset",
-           "reliability_curve", "resolve_dataset", "save_model", "score", "shipped_model",
+           "reliability_curve", "resolve_dataset", "save_model", "score", "shift_prior", "shipped_model",
            "shipped_model_path", "table_i", "train_model", "train_suite", "training_config"]

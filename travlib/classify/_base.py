@@ -111,6 +111,25 @@ class Model:
 
     def predict_proba(self, patches, batch_size: int = 4096) -> np.ndarray:
         """P(positive class), ``(N,)`` float64, of ``(N, m, m)`` patches (any float dtype, e.g. a memmap)."""
+        return self._apply(lambda b: (self._predict(b),), patches, batch_size, 1)[0]
+
+    def raw_proba(self, patches, batch_size: int = 4096) -> np.ndarray:
+        """P(positive class) before calibration (the same as :meth:`predict_proba` for a kind that is not
+        calibrated), ``(N,)`` float64."""
+        return self._apply(lambda b: (self._predict_raw(b),), patches, batch_size, 1)[0]
+
+    def proba_pair(self, patches, batch_size: int = 4096) -> tuple[np.ndarray, np.ndarray]:
+        """``(raw_proba, predict_proba)`` of the same patches, computed together (one pass of the model)."""
+        return self._apply(self._predict_pair, patches, batch_size, 2)
+
+    def _predict_raw(self, patches: np.ndarray) -> np.ndarray:
+        return self._predict(patches)
+
+    def _predict_pair(self, patches: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        return self._predict_raw(patches), self._predict(patches)
+
+    def _apply(self, fn, patches, batch_size: int, n_out: int) -> tuple[np.ndarray, ...]:
+        """``fn`` (float32 batch -> ``n_out`` arrays ``(n,)``) over checked batches of ``patches``."""
         if not self.fitted:
             raise ModelError(f"this {self.kind} model is not trained yet")
         patches = np.asarray(patches) if not isinstance(patches, np.ndarray) else patches
@@ -118,12 +137,13 @@ class Model:
         if patches.ndim != 3 or patches.shape[1:] != (m, m):
             raise ModelError(f"{self.kind} model reads ({m}, {m}) patches, got an array of shape "
                              f"{patches.shape}")
-        out = np.empty(len(patches), dtype=np.float64)
+        out = tuple(np.empty(len(patches), dtype=np.float64) for _ in range(n_out))
         for a in range(0, len(patches), batch_size):
             batch = np.asarray(patches[a:a + batch_size], dtype=np.float32)
             if not np.isfinite(batch).all():
                 raise ModelError("patches contain NaN or infinite heights (unknown terrain); drop them first")
-            out[a:a + batch_size] = self._predict(batch)
+            for o, r in zip(out, fn(batch), strict=True):
+                o[a:a + batch_size] = r
         return out
 
     def check_compatible(self, *, robot: str | None = None, patch: dict | PatchConfig | None = None,
@@ -222,12 +242,15 @@ def make_model(kind: str, config=None, **kwargs) -> Model:
 def config_from_dict(cls, data: dict):
     """Rebuild the frozen config ``cls`` from :func:`travlib.config.to_dict` output (nested configs too).
 
-    A nested config is recognised by its field's default value being a dataclass.
+    A nested config is recognised by its field's default value being a dataclass. A config class
+    with a static ``upgrade_fields(data) -> data`` translates the fields of older cards first.
     """
     import dataclasses
 
     from ..config import from_plain_dict
 
+    upgrade = getattr(cls, "upgrade_fields", None)
+    data = upgrade(data) if upgrade is not None else data
     values = {}
     for f in dataclasses.fields(cls):
         if f.name not in data:

@@ -6,6 +6,22 @@ trees' node arrays, evaluated by :func:`_forest_proba` exactly as scikit-learn d
 features, ``x <= threshold`` goes left, leaf class fractions averaged over trees); the
 logistic regression as its standardisation and coefficients. Prediction always runs through
 these arrays, so a saved and reloaded model gives identical probabilities.
+
+Calibration (``calibration`` of their configs, :mod:`travlib.classify._calibration`)
+    FB and GEO are calibrated as the CNN is, by default for the natural class mix of the
+    validation split: ``P = sigmoid(score / T + b)``, where ``score`` is GEO's linear term
+    (the logistic regression's log odds, fitted on the balanced view) and, for FB, the log
+    odds of the forest's vote fraction smoothed by half a vote, ``logit((K p + 0.5) / (K + 1))``
+    for ``K`` trees (a fraction of 0 or 1 has no finite log odds). ``(T, b)`` are stored beside
+    the model's arrays; with ``calibration="none"`` the raw P is returned unchanged (for FB the
+    vote fraction itself). BL is not calibrated: it is the majority classifier of Table I, whose
+    P is 0 or 1 by definition (scikit-learn's ``most_frequent``); its card records its ECE.
+
+Training samples (``max_train_samples``)
+    A random forest of 10 trees on 324 HOG features and a logistic regression on 12 features
+    need far fewer samples than the CNN: their configs can cap the training samples (a seeded
+    random subset of the training split; ``None`` keeps all). :func:`~travlib.classify.training_config`
+    sets the cap per profile; the card records ``training.n_train_used``.
 """
 
 from __future__ import annotations
@@ -16,25 +32,36 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ._base import Model, ModelError, register_kind
+from ._calibration import calibration_card, check_calibration, fit_calibration, validation_metrics
 from ._data import SplitConfig
 from ._features import GeometryConfig, HogConfig, geometric_features, hog_features
-from ._metrics import accuracy, auc, expected_calibration_error
+from ._metrics import logit, sigmoid
 
 
 def _class_weight(split) -> str | None:
     return "balanced" if split.config.balance == "weights" else None
 
 
-def _fit_card(model: Model, split, t0: float) -> dict:
-    """Card with validation metrics of a fitted non-CNN model."""
+def _fit_card(model: Model, split, t0: float, n_train_used: int | None = None) -> dict:
+    """Calibrate ``model`` if its kind is (module docstring) and make its card, with validation metrics on
+    the balanced and natural validation samples."""
     metrics, calibration = {}, None
-    val = split.val
-    if len(val):
-        p = _batched(model._predict, val)
-        metrics = {"val": {"n": len(val), "acc": accuracy(val.labels, p), "auc": auc(val.labels, p)}}
-        calibration = {"method": "none",
-                       "val_ece": expected_calibration_error(val.labels, p, weights=val.weights)}
-    return model._make_card(split, metrics, calibration, None, time.perf_counter() - t0)
+    nat = split.val_natural
+    if len(nat):
+        if isinstance(model, CalibratedModel):
+            score, p_raw = _batched(model._raw, nat)
+            method = model.config.calibration
+            model.temperature, model.bias = fit_calibration(method, split, score)
+            p = model._calibrated(score, p_raw)
+            calibration = calibration_card(method, model.temperature, model.bias, split, p_raw, p,
+                                           score=model.score_text)
+        else:
+            (p,) = _batched(lambda x: (model._predict(x),), nat)
+            calibration = calibration_card("none", 1.0, 0.0, split, p, p)
+        metrics = validation_metrics(split, p)
+    card = model._make_card(split, metrics, calibration, None, time.perf_counter() - t0)
+    card["training"]["n_train_used"] = len(split.train) if n_train_used is None else int(n_train_used)
+    return card
 
 
 def _adopt(model: Model, split) -> None:
@@ -42,10 +69,56 @@ def _adopt(model: Model, split) -> None:
     model.robot = split.robot
 
 
-def _batched(fn, patchset, batch: int = 8192) -> np.ndarray:
+def _batched(fn, patchset, batch: int = 8192) -> tuple[np.ndarray, ...]:
+    """``fn`` (patches -> tuple of arrays) over ``patchset`` in batches, each output concatenated."""
     n = len(patchset)
     parts = [fn(patchset.patches(np.arange(a, min(a + batch, n)))) for a in range(0, n, batch)]
-    return np.concatenate(parts) if parts else np.zeros((0,))
+    return tuple(np.concatenate(p) for p in zip(*parts, strict=True))
+
+
+def _upgrade(data: dict) -> dict:
+    """Cards written before calibration and subsampling existed: uncalibrated, every training sample."""
+    return {"calibration": "none", "max_train_samples": None, **data}
+
+
+class CalibratedModel(Model):
+    """A kind whose P is ``sigmoid(score / temperature + bias)`` of a raw log-odds score (module docstring).
+
+    Subclasses implement ``_raw(patches) -> (score, raw P)`` and set ``score_text``.
+    """
+
+    score_text = ""
+
+    def __init__(self, config=None, **kwargs) -> None:
+        super().__init__(config, **kwargs)
+        self.temperature, self.bias = 1.0, 0.0
+
+    def _raw(self, patches: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        raise NotImplementedError
+
+    def _calibrated(self, score: np.ndarray, p_raw: np.ndarray) -> np.ndarray:
+        if self.temperature == 1.0 and self.bias == 0.0:
+            return np.asarray(p_raw, dtype=np.float64)
+        return sigmoid(np.asarray(score, dtype=np.float64) / self.temperature + self.bias)
+
+    def _predict(self, patches: np.ndarray) -> np.ndarray:
+        return self._calibrated(*self._raw(patches))
+
+    def _predict_raw(self, patches: np.ndarray) -> np.ndarray:
+        return self._raw(patches)[1]
+
+    def _predict_pair(self, patches: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        score, p_raw = self._raw(patches)
+        return np.asarray(p_raw, dtype=np.float64), self._calibrated(score, p_raw)
+
+    def _calibration_arrays(self) -> dict[str, np.ndarray]:
+        return {"calibration": np.array([self.temperature, self.bias], dtype=np.float64)}
+
+    def _restore_calibration(self, arrays: dict[str, np.ndarray]) -> None:
+        t, b = arrays["calibration"] if "calibration" in arrays else (1.0, 0.0)
+        self.temperature, self.bias = float(t), float(b)
+        if not self.temperature > 0:
+            raise ModelError(f"temperature must be positive, got {self.temperature}")
 
 
 # =================================================================== HOG + RF
@@ -60,6 +133,10 @@ class HogForestConfig:
     min_samples_leaf : int
     n_jobs : int
         Processes of the forest's fit.
+    calibration : {"natural", "balanced-temperature", "none"}
+        See the module docstring.
+    max_train_samples : int or None
+        Train on at most this many samples of the training split (seeded subset); ``None``: all.
     split : SplitConfig
     seed : int
     """
@@ -68,8 +145,15 @@ class HogForestConfig:
     n_trees: int = 10
     min_samples_leaf: int = 1
     n_jobs: int = 2
+    calibration: str = "natural"
+    max_train_samples: int | None = None
     split: SplitConfig = field(default_factory=SplitConfig)
     seed: int = 0
+
+    upgrade_fields = staticmethod(_upgrade)
+
+    def __post_init__(self) -> None:
+        check_calibration(self.calibration, type(self).__name__)
 
 
 def _forest_proba(x: np.ndarray, trees: list[dict]) -> np.ndarray:
@@ -91,11 +175,12 @@ def _forest_proba(x: np.ndarray, trees: list[dict]) -> np.ndarray:
 
 
 @register_kind
-class HogForestModel(Model):
+class HogForestModel(CalibratedModel):
     """FB: HOG features (:func:`~travlib.classify.hog_features`) classified by a random forest."""
 
     kind = "hog-rf"
     config_class = HogForestConfig
+    score_text = "logit((K p + 0.5) / (K + 1)) of the vote fraction p of K trees"
 
     def __init__(self, config=None, **kwargs) -> None:
         super().__init__(config, **kwargs)
@@ -107,8 +192,9 @@ class HogForestModel(Model):
         t0 = time.perf_counter()
         _adopt(self, split)
         cfg = self.config
-        x = _batched(lambda p: hog_features(p, cfg.hog), split.train)
-        y = split.train.labels
+        train = split.train.subset(cfg.max_train_samples, cfg.seed)
+        (x,) = _batched(lambda p: (hog_features(p, cfg.hog),), train)
+        y = train.labels
         forest = RandomForestClassifier(n_estimators=cfg.n_trees, min_samples_leaf=cfg.min_samples_leaf,
                                         class_weight=_class_weight(split), n_jobs=cfg.n_jobs,
                                         random_state=cfg.seed)
@@ -125,15 +211,17 @@ class HogForestModel(Model):
                                "feature": np.maximum(t.feature, 0).astype(np.int64),
                                "threshold": t.threshold.astype(np.float64),
                                "p1": frac[:, pos] if pos is not None else np.zeros(len(v))})
-        self.card = _fit_card(self, split, t0)
+        self.card = _fit_card(self, split, t0, len(train))
         self.card["features"] = {"name": "hog", "n_features": int(x.shape[1])}
         return self
 
-    def _predict(self, patches: np.ndarray) -> np.ndarray:
-        return _forest_proba(hog_features(patches, self.config.hog), self.trees)
+    def _raw(self, patches: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        p = _forest_proba(hog_features(patches, self.config.hog), self.trees)
+        k = max(len(self.trees), 1)
+        return logit((k * p + 0.5) / (k + 1)), p
 
     def _arrays(self) -> dict[str, np.ndarray]:
-        out = {"n_trees": np.array(len(self.trees))}
+        out = {"n_trees": np.array(len(self.trees)), **self._calibration_arrays()}
         for i, t in enumerate(self.trees):
             out.update({f"tree{i}.{k}": v for k, v in t.items()})
         return out
@@ -141,6 +229,7 @@ class HogForestModel(Model):
     def _restore(self, arrays: dict[str, np.ndarray]) -> None:
         self.trees = [{k: arrays[f"tree{i}.{k}"] for k in ("left", "right", "feature", "threshold", "p1")}
                       for i in range(int(arrays["n_trees"]))]
+        self._restore_calibration(arrays)
 
 
 # ============================================================ geometry + LR
@@ -153,22 +242,34 @@ class GeometricConfig:
     geometry : GeometryConfig
     C : float
         Inverse L2 regularisation of the logistic regression.
+    calibration : {"natural", "balanced-temperature", "none"}
+        See the module docstring.
+    max_train_samples : int or None
+        Train on at most this many samples of the training split (seeded subset); ``None``: all.
     split : SplitConfig
     seed : int
     """
 
     geometry: GeometryConfig = field(default_factory=GeometryConfig)
     C: float = 1.0
+    calibration: str = "natural"
+    max_train_samples: int | None = None
     split: SplitConfig = field(default_factory=SplitConfig)
     seed: int = 0
 
+    upgrade_fields = staticmethod(_upgrade)
+
+    def __post_init__(self) -> None:
+        check_calibration(self.calibration, type(self).__name__)
+
 
 @register_kind
-class GeometricModel(Model):
+class GeometricModel(CalibratedModel):
     """GEO: slope, step height and roughness under and ahead of the robot, by logistic regression."""
 
     kind = "geometric"
     config_class = GeometricConfig
+    score_text = "the logistic regression's linear term (log odds)"
 
     def __init__(self, config=None, **kwargs) -> None:
         super().__init__(config, **kwargs)
@@ -183,8 +284,9 @@ class GeometricModel(Model):
 
         t0 = time.perf_counter()
         _adopt(self, split)
-        x = _batched(self.features, split.train)
-        y = split.train.labels
+        train = split.train.subset(self.config.max_train_samples, self.config.seed)
+        (x,) = _batched(lambda p: (self.features(p),), train)
+        y = train.labels
         self.mean = x.mean(axis=0)
         self.scale = np.where(x.std(axis=0) > 1e-12, x.std(axis=0), 1.0)
         if y.all() or not y.any():
@@ -196,24 +298,25 @@ class GeometricModel(Model):
             sign = 1.0 if lr.classes_[1] else -1.0
             self.coef = sign * lr.coef_[0].astype(np.float64)
             self.intercept = float(sign * lr.intercept_[0])
-        self.card = _fit_card(self, split, t0)
+        self.card = _fit_card(self, split, t0, len(train))
         from ._features import GEOMETRIC_FEATURES
 
         self.card["features"] = {"name": "geometric", "columns": list(GEOMETRIC_FEATURES),
                                  "coefficients_standardised": [float(c) for c in self.coef]}
         return self
 
-    def _predict(self, patches: np.ndarray) -> np.ndarray:
+    def _raw(self, patches: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         z = ((self.features(patches) - self.mean) / self.scale) @ self.coef + self.intercept
-        return 1.0 / (1.0 + np.exp(-z))
+        return z, sigmoid(z)
 
     def _arrays(self) -> dict[str, np.ndarray]:
         return {"mean": self.mean, "scale": self.scale, "coef": self.coef,
-                "intercept": np.array(self.intercept)}
+                "intercept": np.array(self.intercept), **self._calibration_arrays()}
 
     def _restore(self, arrays: dict[str, np.ndarray]) -> None:
         self.mean, self.scale, self.coef = arrays["mean"], arrays["scale"], arrays["coef"]
         self.intercept = float(arrays["intercept"])
+        self._restore_calibration(arrays)
 
 
 # ================================================================= baseline

@@ -1,4 +1,4 @@
-"""The paper's CNN as a travlib model: early stopping, temperature scaling; kinds ``cnn`` and ``turn-cnn``.
+"""The paper's CNN as a travlib model: early stopping, calibration; kinds ``cnn`` and ``turn-cnn``.
 
 Training (:meth:`CNNModel.fit`)
     Mini-batches of float32 patches gathered from the datasets' float16 memmaps; the
@@ -14,11 +14,19 @@ Training (:meth:`CNNModel.fit`)
     of 150 random samples (15k samples), so its 50 to 100 epochs are 0.75 to 1.5 million
     samples seen, a few passes over the 450k training samples.
 
-Calibration
-    The temperature ``T`` minimises the log loss on the validation split (temperature
-    scaling); ``predict_proba(x) == softmax(net(x) / T)[:, 1]``. The card records ``T``
-    and the validation ECE before and after. With the balanced view (default) the
-    probabilities are calibrated for a 50/50 class prior.
+Calibration (``CNNConfig.calibration``, :mod:`travlib.classify._calibration`)
+    Default ``"natural"``: ``P = sigmoid(margin / T + b)``, ``margin = z1 - z0`` of the trained
+    network, with ``T`` and ``b`` minimising the log loss on the natural class mix of the
+    held-out validation terrains (or runs): the probabilities of the class mix the robot
+    meets, not of the 50/50 view the network trained on. The bias is folded into the network,
+    ``net.fc2.bias[1] += b * T``, so the agreed contract holds as it is:
+    ``predict_proba(x) == softmax(net(x) / temperature)[:, 1]`` (the dense-map engine relies on
+    it and on ``net.conv1_weight()``). ``logit_shift`` is the amount added (``b * T`` as
+    float32 stores it); :meth:`CNNModel.raw_proba` subtracts it to give the network's
+    uncalibrated output. ``"balanced-temperature"``: the temperature alone, fitted on the
+    balanced validation view (calibrated for a 50/50 prior); ``"none"``. The card records
+    the method, ``T``, ``b``, the validation class mix, and the ECE before and after on the
+    natural and on the balanced validation view.
 
 Determinism
     The weights are initialised from ``seed`` (inside :func:`torch.random.fork_rng`, so
@@ -37,8 +45,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ._base import Model, ModelError, register_kind
+from ._calibration import calibration_card, check_calibration, fit_calibration, validation_metrics
 from ._data import SplitConfig
-from ._metrics import accuracy, auc, expected_calibration_error, fit_temperature
+from ._metrics import accuracy, auc, sigmoid
 from ._net import TraversabilityNet
 
 OPTIMIZERS = ("adadelta", "adam")
@@ -72,8 +81,8 @@ class CNNConfig:
         calibration and the card's metrics use all of them).
     threads : int
         torch threads while training.
-    calibrate : bool
-        Fit a temperature on the validation split.
+    calibration : {"natural", "balanced-temperature", "none"}
+        How the probabilities are calibrated on the validation split (module docstring).
     split : SplitConfig
         Class balance and validation split.
     seed : int
@@ -89,11 +98,21 @@ class CNNConfig:
     patience: int = 4
     val_samples: int | None = 5_000
     threads: int = 2
-    calibrate: bool = True
+    calibration: str = "natural"
     split: SplitConfig = field(default_factory=SplitConfig)
     seed: int = 0
 
+    @staticmethod
+    def upgrade_fields(data: dict) -> dict:
+        """Fields of an older model card in today's terms (``calibrate: bool`` was temperature scaling on
+        the balanced validation view)."""
+        if "calibrate" in data:
+            data = dict(data)
+            data.setdefault("calibration", "balanced-temperature" if data.pop("calibrate") else "none")
+        return data
+
     def __post_init__(self) -> None:
+        check_calibration(self.calibration, type(self).__name__)
         if self.optimizer not in OPTIMIZERS:
             raise ModelError(f"unknown optimizer {self.optimizer!r}; choose {' or '.join(OPTIMIZERS)}")
         if self.init not in INITS:
@@ -135,6 +154,8 @@ class CNNModel(Model):
         In eval mode, CPU, float32.
     temperature : float
         ``predict_proba == softmax(net(x) / temperature)[:, 1]``.
+    logit_shift : float
+        What calibration added to ``net.fc2.bias[1]`` (``b * T``; 0 without a bias).
     """
 
     kind = "cnn"
@@ -150,6 +171,7 @@ class CNNModel(Model):
                              f"(for {self.label_kind!r} data use kind {other})")
         self.net = TraversabilityNet(offset_invariant=self.config.offset_invariant).eval()
         self.temperature = 1.0
+        self.logit_shift = 0.0
 
     # ----------------------------------------------------------- prediction
     def logits(self, patches: np.ndarray, batch_size: int = 256) -> np.ndarray:
@@ -163,10 +185,18 @@ class CNNModel(Model):
                 out[a:a + batch_size] = self.net(x).numpy()
         return out
 
-    def raw_proba(self, patches: np.ndarray) -> np.ndarray:
-        """P(positive) before calibration (temperature 1): ``softmax(net(x))[:, 1]``, float64."""
+    def raw_margins(self, patches: np.ndarray) -> np.ndarray:
+        """The trained network's log odds ``z1 - z0`` before calibration (folded bias taken off), float64."""
         z = self.logits(patches).astype(np.float64)
-        return 1.0 / (1.0 + np.exp(-(z[:, 1] - z[:, 0])))
+        return z[:, 1] - z[:, 0] - self.logit_shift
+
+    def _predict_raw(self, patches: np.ndarray) -> np.ndarray:
+        return sigmoid(self.raw_margins(patches))
+
+    def _predict_pair(self, patches: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        # the calibrated half equals predict_proba up to float32 rounding
+        m = self.raw_margins(patches)
+        return sigmoid(m), sigmoid((m + self.logit_shift) / self.temperature)
 
     def _predict(self, patches: np.ndarray, chunk: int = 256) -> np.ndarray:
         import torch
@@ -279,29 +309,43 @@ class CNNModel(Model):
         net = TraversabilityNet(offset_invariant=cfg.offset_invariant)  # contiguous weights, as after loading
         net.load_state_dict({k: v.contiguous() for k, v in best.items()})
         self.net = net.eval()
-        self.temperature = 1.0
+        self.temperature, self.logit_shift = 1.0, 0.0
         metrics, calibration = {}, None
-        if len(val):
-            z = self._set_logits(val)
+        nat = split.val_natural
+        if len(nat):
+            z = self._set_logits(nat)
             margin = (z[:, 1] - z[:, 0]).astype(np.float64)
-            p_raw = 1.0 / (1.0 + np.exp(-margin))
-            if cfg.calibrate:
-                self.temperature = fit_temperature(margin, val.labels, val.weights)
-            p = 1.0 / (1.0 + np.exp(-margin / self.temperature))
-            ece = lambda q: expected_calibration_error(val.labels, q, weights=val.weights)  # noqa: E731
-            calibration = {"method": "temperature scaling on the validation split",
-                           "temperature": self.temperature, "val_ece_before": ece(p_raw),
-                           "val_ece_after": ece(p)}
-            metrics = {"val": {"n": len(val), "acc": accuracy(val.labels, p), "auc": auc(val.labels, p),
-                               "loss": best_loss, "best_epoch": int(np.argmin([h.get("val_loss", np.inf)
-                                                                              for h in history]) + 1)}}
+            t, b = fit_calibration(cfg.calibration, split, margin)
+            check = self._fold(t, b, nat.patches(np.arange(min(len(nat), 2048))), margin)
+            p_raw, p = sigmoid(margin), sigmoid(margin / t + b)
+            calibration = calibration_card(cfg.calibration, t, b, split, p_raw, p,
+                                           fold={"parameter": "net.fc2.bias[1]", "added": self.logit_shift,
+                                                 "max_abs_difference": check})
+            metrics = validation_metrics(split, p)
+            metrics["val"].update(loss=best_loss, best_epoch=int(np.argmin([h.get("val_loss", np.inf)
+                                                                            for h in history]) + 1))
         self.card = self._make_card(split, metrics, calibration, history, time.perf_counter() - t0)
         return self
+
+    def _fold(self, temperature: float, bias: float, patches: np.ndarray, margin: np.ndarray) -> float:
+        """Set ``temperature`` and fold ``bias`` into ``net.fc2.bias[1]`` (module docstring); returns the
+        largest difference between ``predict_proba`` and ``sigmoid(margin / T + b)`` on ``patches`` (the
+        first samples of ``margin``), float32 rounding."""
+        import torch
+
+        with torch.no_grad():
+            old = float(self.net.fc2.bias[1])
+            self.net.fc2.bias[1] += float(bias) * float(temperature)
+            self.logit_shift = float(self.net.fc2.bias[1]) - old  # exactly what float32 added
+        self.temperature = float(temperature)
+        p = self._predict(np.ascontiguousarray(patches, dtype=np.float32))
+        return float(np.max(np.abs(p - sigmoid(margin[:len(p)] / temperature + bias)), initial=0.0))
 
     # ---------------------------------------------------------------- files
     def _arrays(self) -> dict[str, np.ndarray]:
         arrays = {f"net.{k}": v.detach().cpu().numpy() for k, v in self.net.state_dict().items()}
         arrays["temperature"] = np.array(self.temperature, dtype=np.float64)
+        arrays["logit_shift"] = np.array(self.logit_shift, dtype=np.float64)
         return arrays
 
     def _restore(self, arrays: dict[str, np.ndarray]) -> None:
@@ -311,6 +355,7 @@ class CNNModel(Model):
         self.net.load_state_dict(state, strict=True)
         self.net.eval()
         self.temperature = float(arrays["temperature"])
+        self.logit_shift = float(arrays["logit_shift"]) if "logit_shift" in arrays else 0.0
         if not self.temperature > 0:
             raise ModelError(f"temperature must be positive, got {self.temperature}")
 

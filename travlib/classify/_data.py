@@ -19,6 +19,13 @@ Validation split (``SplitConfig.val_by``)
     or ``"run"``. Groups are drawn in a seeded order until ``val_fraction`` of the
     samples is reached. With fewer than :data:`MIN_TERRAIN_GROUPS` terrains (a single real
     map), ``"terrain"`` falls back to ``"run"``; the card says which was used.
+
+Natural-mix validation (``TrainingSplit.val_natural``)
+    Every sample of the held-out groups, unweighted: the class mix the robot meets on those
+    terrains (or runs). ``val`` is its balanced (or class-weighted) counterpart, used for early
+    stopping and for Table-I-like validation scores; calibration for the natural prior
+    (:mod:`travlib.classify._calibration`) is fitted on ``val_natural``. With ``balance="view"``
+    ``val`` is a subset of ``val_natural``; otherwise both hold the same samples.
 """
 
 from __future__ import annotations
@@ -97,6 +104,28 @@ class PatchSet:
             out[m] = [f"{ds.meta['name']}/{r}" for r in ds.samples["run_id"].to_numpy()[self.rows[m]]]
         return out
 
+    def keys(self) -> np.ndarray:
+        """One int64 per sample identifying (dataset, row), for :meth:`locate`."""
+        return self.ds_index * (1 << 40) + self.rows
+
+    def locate(self, other: PatchSet) -> np.ndarray:
+        """Positions in ``other`` of this set's samples (each must be in ``other``)."""
+        ko, k = other.keys(), self.keys()
+        order = np.argsort(ko, kind="stable")
+        pos = np.searchsorted(ko, k, sorter=order)
+        pos = order[np.minimum(pos, len(order) - 1)] if len(order) else pos
+        if len(k) and not np.array_equal(ko[pos], k):
+            raise ModelError("internal: a sample of this set is missing from the other")
+        return pos
+
+    def subset(self, n: int | None, rng=None) -> PatchSet:
+        """At most ``n`` samples drawn without replacement (seeded), in their original order; all if
+        ``n`` is ``None`` or not smaller than the set."""
+        if n is None or len(self) <= n:
+            return self
+        keep = np.sort(np.random.default_rng(rng).choice(len(self), int(n), replace=False))
+        return PatchSet(self.datasets, self.ds_index[keep], self.rows[keep], self.weights[keep])
+
     def patches(self, sel=None) -> np.ndarray:
         """float32 patches ``(len(sel), m, m)`` of the samples ``sel`` (default: all), in ``sel`` order."""
         sel = np.arange(len(self)) if sel is None else np.asarray(sel)
@@ -111,13 +140,27 @@ class PatchSet:
         return out
 
 
+def balancing_weights(labels: np.ndarray) -> np.ndarray:
+    """Per-sample weights ``N / (2 N_class)``: both classes weigh the same (ones for a single class)."""
+    labels = np.asarray(labels, dtype=bool)
+    pos = labels.mean() if len(labels) else 0.0
+    if not 0 < pos < 1:
+        return np.ones(len(labels))
+    return np.where(labels, 0.5 / pos, 0.5 / (1 - pos))
+
+
 class TrainingSplit:
-    """Training and validation :class:`PatchSet` of some datasets; :meth:`describe` is for the card."""
+    """Training and validation :class:`PatchSet` of some datasets; :meth:`describe` is for the card.
+
+    ``val`` is the validation set in the training view (balanced, class-weighted or natural, as
+    ``config.balance``), ``val_natural`` every sample of the held-out groups (module docstring).
+    """
 
     def __init__(self, datasets, train: PatchSet, val: PatchSet, config: SplitConfig, val_by_used: str,
-                 val_groups: list[str]):
+                 val_groups: list[str], val_natural: PatchSet | None = None):
         self.datasets = list(datasets)
         self.train, self.val = train, val
+        self.val_natural = val if val_natural is None else val_natural
         self.config = config
         self.val_by_used = val_by_used
         self.val_groups = val_groups
@@ -145,7 +188,14 @@ class TrainingSplit:
                 "val_groups": self.val_groups, "split_seed": self.config.seed,
                 "n_train": len(self.train), "n_val": len(self.val),
                 "train_positive_fraction": self.train.positive_fraction,
-                "val_positive_fraction": self.val.positive_fraction}
+                "val_positive_fraction": self.val.positive_fraction,
+                "n_val_natural": len(self.val_natural),
+                "val_natural_positive_fraction": self.val_natural.positive_fraction}
+
+    def val_balanced_weights(self) -> np.ndarray:
+        """Weights of ``val`` that make its classes weigh the same (its own weights unless the training
+        view is the natural mix)."""
+        return self.val.weights if self.config.balance != "none" else balancing_weights(self.val.labels)
 
 
 def check_same_kind(datasets) -> None:
@@ -199,11 +249,29 @@ def make_split(datasets, config: SplitConfig = SplitConfig()) -> TrainingSplit:
     for mask in (~is_val, is_val):
         s = PatchSet(datasets, ds_index[mask], rows[mask])
         if config.balance == "weights" and len(s):
-            pos = s.labels.mean()
-            if 0 < pos < 1:
-                s.weights = np.where(s.labels, 0.5 / pos, 0.5 / (1 - pos))
+            s.weights = balancing_weights(s.labels)
         parts.append(s)
-    return TrainingSplit(datasets, parts[0], parts[1], config, val_by, sorted(str(groups[g]) for g in held))
+    held_names = sorted(str(groups[g]) for g in held)
+    natural = parts[1] if config.balance != "view" else _natural_samples(datasets, held_names, val_by)
+    if config.balance != "view":
+        natural = PatchSet(datasets, natural.ds_index, natural.rows)  # unit weights
+    return TrainingSplit(datasets, parts[0], parts[1], config, val_by, held_names, natural)
+
+
+def _natural_samples(datasets, held: list[str], val_by: str) -> PatchSet:
+    """Every sample (natural view) of the held-out groups ``held`` (``"<dataset>/<terrain or run>"``)."""
+    column = "terrain" if val_by == "terrain" else "run_id"
+    ds_index, rows = [], []
+    for i, ds in enumerate(datasets):
+        prefix = f"{ds.meta['name']}/"
+        names = {h[len(prefix):] for h in held if h.startswith(prefix)}
+        col = ds.samples[column].to_numpy()
+        values = np.unique(col)
+        chosen = [v for v in values if str(v) in names]
+        r = np.flatnonzero(np.isin(col, chosen)) if chosen else np.zeros(0, dtype=np.int64)
+        ds_index.append(np.full(len(r), i))
+        rows.append(r)
+    return PatchSet(datasets, np.concatenate(ds_index), np.concatenate(rows))
 
 
 def resolve_dataset(name_or_path, progress: bool = False, profile=None):

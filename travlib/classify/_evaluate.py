@@ -206,20 +206,36 @@ def check_targets(table, view: str = "balanced", cnn: str = "CNN", fb: str = "FB
     return pd.DataFrame(rows).set_index("dataset")
 
 
-def calibration_table(model, datasets, balanced: bool = True, seed: int = 0):
-    """ECE before (temperature 1) and after temperature scaling, per dataset, for a CNN model (pandas)."""
+def calibration_table(model, datasets, views=("natural", "balanced"), seed: int = 0):
+    """Calibration of ``model`` per dataset and view (pandas), before and after its calibration.
+
+    Columns: ``dataset, view, n, positive_fraction`` (the observed rate), ``mean P before``,
+    ``mean P after`` (a model calibrated for the view's prior has a mean P close to the observed
+    rate), ``ECE before``, ``ECE after``. "Before" is :meth:`~travlib.classify.Model.raw_proba`
+    (the trained model without its calibration), "after" what ``predict_proba`` returns; both come
+    from one pass of the model (:meth:`~travlib.classify.Model.proba_pair`).
+    """
     import pandas as pd
 
     from ._metrics import expected_calibration_error
 
     rows = []
     for ds, dname in zip(datasets, _unique_names(datasets), strict=True):
-        idx = _view(ds, balanced, seed)
-        if len(idx) == 0:
+        model.check_dataset(ds)
+        per_view = {v: _view(ds, v == "balanced", seed) for v in views}
+        need = np.unique(np.concatenate(list(per_view.values())))
+        if len(need) == 0:
             continue
-        z = model.logits(np.asarray(ds.patches[idx], dtype=np.float32)).astype(np.float64)
-        margin, y, t = z[:, 1] - z[:, 0], ds.labels[idx], model.temperature
-        rows.append({"dataset": dname, "n": len(idx),
-                     "ECE before": expected_calibration_error(y, 1 / (1 + np.exp(-margin))),
-                     "ECE after": expected_calibration_error(y, 1 / (1 + np.exp(-margin / t)))})
-    return pd.DataFrame(rows).set_index("dataset")
+        before, after = np.full(len(ds), np.nan), np.full(len(ds), np.nan)
+        for a in range(0, len(need), 8192):
+            rows_ = need[a:a + 8192]
+            before[rows_], after[rows_] = model.proba_pair(np.asarray(ds.patches[rows_], dtype=np.float32))
+        for view, idx in per_view.items():
+            if len(idx) == 0:
+                continue
+            y = ds.labels[idx]
+            rows.append({"dataset": dname, "view": view, "n": len(idx), "positive_fraction": float(y.mean()),
+                         "mean P before": float(before[idx].mean()), "mean P after": float(after[idx].mean()),
+                         "ECE before": expected_calibration_error(y, before[idx]),
+                         "ECE after": expected_calibration_error(y, after[idx])})
+    return pd.DataFrame(rows).set_index(["dataset", "view"])

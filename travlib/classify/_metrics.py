@@ -10,6 +10,11 @@
   mean prediction|.
 * :func:`fit_temperature`: temperature scaling (Guo et al., 2017) of a two-logit network,
   ``p = softmax(z / T)[1] = sigmoid((z1 - z0) / T)``, ``T`` minimising the log loss.
+* :func:`fit_temperature_bias`: Platt scaling written as a temperature and a bias,
+  ``p = sigmoid(margin / T + b)``: the bias moves the class prior, which a temperature alone
+  cannot (a model trained on a 50/50 view, calibrated on the natural class mix).
+* :func:`shift_prior`: Bayes' rule for a change of class prior, ``logit p' = logit p +
+  logit(to) - logit(from)``.
 """
 
 from __future__ import annotations
@@ -184,3 +189,63 @@ def fit_temperature(margin: np.ndarray, y: np.ndarray, weights: np.ndarray | Non
 
     res = minimize_scalar(nll, bounds=np.log(bounds), method="bounded", options={"xatol": 1e-4})
     return float(np.exp(res.x))
+
+
+def fit_temperature_bias(margin: np.ndarray, y: np.ndarray, weights: np.ndarray | None = None,
+                         bounds=(0.05, 20.0)) -> tuple[float, float]:
+    """``(T, b)`` minimising the log loss of ``sigmoid(margin / T + b)`` (Platt scaling).
+
+    As in Platt (1999) the targets are ``(N+ + 1) / (N+ + 2)`` for positives and ``1 / (N- + 2)``
+    for negatives instead of 1 and 0, so a separable validation set does not drive ``T`` to 0
+    (it changes nothing measurable on thousands of samples). The loss is convex in
+    ``(1 / T, b)``; it is minimised with ``1 / T`` kept within ``1 / bounds``. Returns
+    ``(1.0, 0.0)`` when ``y`` holds a single class (nothing to calibrate against).
+    """
+    from scipy.optimize import minimize
+
+    m = np.asarray(margin, dtype=np.float64)
+    y = np.asarray(y, dtype=bool)
+    if single_class_note(y) is not None:
+        return 1.0, 0.0
+    w = np.ones_like(m) if weights is None else np.asarray(weights, dtype=np.float64)
+    w = w / w.sum()
+    n_pos, n_neg = int(y.sum()), int((~y).sum())
+    target = np.where(y, (n_pos + 1.0) / (n_pos + 2.0), 1.0 / (n_neg + 2.0))
+
+    def loss(params):
+        a, b = params
+        z = a * m + b
+        # cross-entropy against the targets: t softplus(-z) + (1 - t) softplus(z); d/dz = sigmoid(z) - t
+        value = np.sum(w * (target * np.logaddexp(0.0, -z) + (1.0 - target) * np.logaddexp(0.0, z)))
+        g = w * (np.exp(-np.logaddexp(0.0, -z)) - target)
+        return float(value), np.array([np.sum(g * m), np.sum(g)])
+
+    lo, hi = sorted((1.0 / bounds[1], 1.0 / bounds[0]))
+    res = minimize(loss, np.array([np.clip(1.0, lo, hi), 0.0]), jac=True, method="L-BFGS-B",
+                   bounds=[(lo, hi), (None, None)], options={"ftol": 1e-14, "gtol": 1e-10, "maxiter": 500})
+    a, b = res.x
+    return float(1.0 / a), float(b)
+
+
+def logit(p: np.ndarray) -> np.ndarray:
+    """``log(p / (1 - p))`` in float64 (infinite at 0 and 1)."""
+    p = np.asarray(p, dtype=np.float64)
+    with np.errstate(divide="ignore"):
+        return np.log(p) - np.log1p(-p)
+
+
+def sigmoid(z: np.ndarray) -> np.ndarray:
+    """``1 / (1 + exp(-z))`` in float64, without overflow warnings."""
+    z = np.asarray(z, dtype=np.float64)
+    return np.exp(-np.logaddexp(0.0, -z))
+
+
+def shift_prior(p: np.ndarray, from_positive: float, to_positive: float) -> np.ndarray:
+    """Probabilities calibrated for a positive-class prior ``from_positive`` moved to ``to_positive``.
+
+    Bayes' rule with the class-conditional distributions unchanged: the log odds move by
+    ``logit(to_positive) - logit(from_positive)``. ``shift_prior(p, 0.5, pi)`` is what a model
+    trained on a balanced view should say where a fraction ``pi`` of the samples is positive.
+    """
+    shift = float(logit(to_positive) - logit(from_positive))
+    return sigmoid(logit(p) + shift)

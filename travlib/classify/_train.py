@@ -24,13 +24,20 @@ def datasets_key(datasets) -> list[dict]:
              "terrains_sha256": ds.meta.get("terrains_sha256"), "samples": len(ds)} for ds in datasets]
 
 
+#: Most training samples of the feature-based kinds, by profile (a seeded subset of the training split;
+#: a profile or kind not listed trains on all). A 10-tree forest on 324 HOG features and a logistic
+#: regression on 12 geometric features gain little beyond these, and HOG costs about 0.3 ms a patch.
+FEATURE_MODEL_SAMPLES = {"default": {"hog-rf": 40_000, "geometric": 20_000}}
+
+
 def training_config(kind: str, profile=None, **changes):
     """The default config of ``kind`` at the scale of ``profile`` (default: the current one).
 
     CNN kinds take their epochs from the profile (``cnn_epochs``, ``cnn_samples_per_epoch``;
     the turn-in-place datasets are small, so ``turn-cnn`` makes full passes, at most 5 times
-    ``cnn_epochs`` and at most its config's ``max_epochs``); ``changes``
-    override fields of the config.
+    ``cnn_epochs`` and at most its config's ``max_epochs``); ``hog-rf`` and ``geometric`` train
+    on at most :data:`FEATURE_MODEL_SAMPLES` samples of the profile (all at the paper profile,
+    as the paper's FB); ``changes`` override fields of the config.
     """
     from dataclasses import replace
 
@@ -45,6 +52,9 @@ def training_config(kind: str, profile=None, **changes):
             cfg = replace(cfg, max_epochs=min(5 * p.cnn_epochs, cfg.max_epochs))
         else:
             cfg = replace(cfg, max_epochs=p.cnn_epochs, samples_per_epoch=p.cnn_samples_per_epoch)
+    cap = FEATURE_MODEL_SAMPLES.get(p.name, {}).get(kind)
+    if cap is not None:
+        cfg = replace(cfg, max_train_samples=cap)
     return replace(cfg, **changes) if changes else cfg
 
 

@@ -4,16 +4,22 @@
 
     travlib train --kind cnn|turn-cnn|hog-rf|geometric|baseline --data DATASET... --out MODEL
                   [--seed S] [--epochs N] [--optimizer adadelta|adam] [--balance view|weights|none]
-                  [--val-by terrain|run] [--no-cache] [--json]
+                  [--val-by terrain|run] [--calibration natural|balanced-temperature|none]
+                  [--no-cache] [--json]
     travlib evaluate [--model MODEL] --data DATASET... [--balanced] [--n-boot N] [--json]
 
 ``DATASET`` is a folder written by ``travlib simulate`` or a named dataset of the profile
 (``training``, ``evaluation``, ``quarry``, ..., ``*_turn``; generated and cached if missing).
 ``train --json`` prints one line with ``kind, out, label_kind, n_train, n_val, val_acc,
-val_auc, temperature, training_wall_s, data_hash``. ``evaluate`` uses the shipped model by
-default (the turnability model for turn datasets) and prints a table; ``--json`` prints one
-line ``{"model": ..., "view": ..., "datasets": {NAME: {"n", "acc", "auc", "acc_ci",
-"auc_ci", "ece", ...}}}`` (``"auc": null`` with an ``auc_note`` for a single-class dataset).
+val_auc, calibration, temperature, bias, val_positive_fraction_natural, training_wall_s,
+data_hash``. ``--calibration`` (the CNN kinds, ``hog-rf``, ``geometric``): ``natural``
+(default: temperature and bias on the natural class mix of the validation split),
+``balanced-temperature`` (temperature only, on the balanced validation view) or ``none``.
+``evaluate`` uses the shipped model by default (the turnability model for turn datasets),
+scores the natural class mix (``--balanced``: the class-balanced view, as Table I) and prints
+a table; ``--json`` prints one line ``{"model": ..., "view": ..., "datasets": {NAME: {"n",
+"acc", "auc", "acc_ci", "auc_ci", "ece", ...}}}`` (``"auc": null`` with an ``auc_note`` for a
+single-class dataset).
 A bad model file or a dataset the model does not fit is one line on stderr, exit status 2.
 """
 
@@ -33,6 +39,12 @@ def _cmd_train(args: argparse.Namespace) -> int:
     if args.seed is not None:
         changes["seed"] = args.seed
     cfg = training_config(args.kind, **changes)
+    if args.calibration is not None:
+        if not hasattr(cfg, "calibration"):
+            from ._base import ModelError
+
+            raise ModelError(f"--calibration applies to cnn, turn-cnn, hog-rf and geometric, not {args.kind}")
+        cfg = replace(cfg, calibration=args.calibration)
     if args.epochs is not None or args.optimizer is not None:
         if not hasattr(cfg, "max_epochs"):
             from ._base import ModelError
@@ -55,7 +67,11 @@ def _cmd_train(args: argparse.Namespace) -> int:
            "n_train": card["training"]["n_train"], "n_val": card["training"]["n_val"],
            "val_by": card["training"]["val_by"], "balance": card["training"]["balance"],
            "val_acc": val.get("acc"), "val_auc": val.get("auc"),
-           "temperature": getattr(model, "temperature", None), "training_wall_s": card.get("training_wall_s"),
+           "calibration": (card.get("calibration") or {}).get("mode"),
+           "temperature": getattr(model, "temperature", None),
+           "bias": (card.get("calibration") or {}).get("bias"),
+           "val_positive_fraction_natural": card["training"].get("val_natural_positive_fraction"),
+           "training_wall_s": card.get("training_wall_s"),
            "data_hash": card["training"]["data_hash"]}
     if args.json:
         print(json.dumps(out, sort_keys=True))
@@ -114,6 +130,9 @@ def register(subparsers) -> None:
                    help="class balance: the balanced view (default), class weights, or none")
     p.add_argument("--val-by", choices=["terrain", "run"], default=None,
                    help="hold out whole terrains (default) or runs for validation")
+    p.add_argument("--calibration", choices=["natural", "balanced-temperature", "none"], default=None,
+                   help="calibration on the validation split: temperature and bias on its natural class mix "
+                        "(default), temperature on its balanced view, or none")
     p.add_argument("--no-cache", action="store_true", help="train even if the cache has this model")
     p.add_argument("--json", action="store_true", help="print one line of JSON (no progress bar)")
     p.set_defaults(func=_cmd_train)

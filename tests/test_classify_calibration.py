@@ -131,6 +131,10 @@ def test_cards_record_the_calibration(walls_data):
     for view in ("natural", "balanced"):
         assert {"n", "positive_fraction"} <= set(cal["validation"][view])
         assert {"before", "after"} <= set(cal["ece"][view])
+    alt = cal["alternatives"]
+    assert set(alt) == set(CALIBRATIONS) and alt["natural"]["bias"] == cal["bias"]
+    assert alt["balanced-temperature"]["bias"] == 0.0 and alt["none"]["temperature"] == 1.0
+    assert alt["none"]["ece_after"]["natural"] == pytest.approx(cal["ece"]["natural"]["before"])
     assert cal["validation"]["natural"]["n"] == card["training"]["n_val_natural"] >= card["training"]["n_val"]
     assert {"val", "val_natural"} <= set(card["metrics"])
     natural = card["metrics"]["val_natural"]["positive_fraction"]

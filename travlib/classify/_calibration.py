@@ -22,11 +22,13 @@ Methods (the ``calibration`` field of every calibratable kind's config)
 ``score`` is the kind's log odds before calibration: the CNN's logit margin ``z1 - z0``, the
 logistic regression's linear term, the smoothed log odds of the forest's vote fraction.
 
-Card (``card["calibration"]``, :func:`calibration_card`)
+Card (``card["calibration"]``, :func:`calibrate`)
     ``method`` (text), ``mode`` (one of :data:`CALIBRATIONS`), ``temperature``, ``bias``,
     ``validation`` (``natural`` / ``balanced``: samples and positive fraction of each view),
-    ``ece`` (``natural`` / ``balanced``: ``before`` and ``after``), and ``val_ece_before`` /
-    ``val_ece_after`` on the view the calibration was fitted on (natural for ``"none"``).
+    ``ece`` (``natural`` / ``balanced``: ``before`` and ``after``), ``alternatives`` (``T``,
+    ``b`` and the ECE after calibration of every method, fitted on the same samples, for
+    comparison), and ``val_ece_before`` / ``val_ece_after`` on the view the calibration was
+    fitted on (natural for ``"none"``).
 """
 
 from __future__ import annotations
@@ -34,7 +36,14 @@ from __future__ import annotations
 import numpy as np
 
 from ._base import ModelError
-from ._metrics import accuracy, auc, expected_calibration_error, fit_temperature, fit_temperature_bias
+from ._metrics import (
+    accuracy,
+    auc,
+    expected_calibration_error,
+    fit_temperature,
+    fit_temperature_bias,
+    sigmoid,
+)
 
 #: Calibration methods (module docstring).
 CALIBRATIONS = ("natural", "balanced-temperature", "none")
@@ -73,28 +82,55 @@ def fit_calibration(method: str, split, score_natural: np.ndarray) -> tuple[floa
     return fit_temperature(s, y, w), 0.0
 
 
-def calibration_card(method: str, temperature: float, bias: float, split, p_raw: np.ndarray,
-                     p_calibrated: np.ndarray, **extra) -> dict:
-    """The card's ``calibration`` entry (module docstring) from the raw and calibrated P of
-    ``split.val_natural``'s samples."""
+def apply_calibration(temperature: float, bias: float, score: np.ndarray, p_raw: np.ndarray | None = None):
+    """``sigmoid(score / T + b)``; ``p_raw`` itself (when given) for the identity ``T = 1, b = 0``."""
+    if p_raw is not None and temperature == 1.0 and bias == 0.0:
+        return np.asarray(p_raw, dtype=np.float64)
+    return sigmoid(np.asarray(score, dtype=np.float64) / temperature + bias)
+
+
+def calibrate(method: str, split, score: np.ndarray | None, p_raw: np.ndarray | None = None):
+    """Fit the calibration ``method`` on the validation split and describe it for the card.
+
+    ``score`` are the raw log odds of ``split.val_natural``'s samples (``None`` for a kind that is not
+    calibrated: ``method`` must then be ``"none"``), ``p_raw`` their raw P (default ``sigmoid(score)``).
+    Returns ``(T, b, p, card)``: the fitted temperature and bias, the calibrated P of
+    ``val_natural`` and the card's ``calibration`` entry (module docstring), whose ``alternatives``
+    give ``T``, ``b`` and the ECE after each method of :data:`CALIBRATIONS` on the same validation
+    samples (for comparison; ``None`` when ``score`` is).
+    """
+    check_calibration(method, "config")
+    if p_raw is None:
+        p_raw = sigmoid(score)
     nat = split.val_natural
     pos = split.val.locate(nat)
     w_bal = split.val_balanced_weights()
     views = {"natural": (slice(None), nat.labels, None), "balanced": (pos, split.val.labels, w_bal)}
-    card = {"method": _METHOD_TEXT[method], "mode": method, "temperature": float(temperature),
-            "bias": float(bias), "validation": {}, "ece": {}}
-    for view, (sel, y, w) in views.items():
-        n = len(y)
-        card["validation"][view] = {
-            "n": n, "positive_fraction": None if n == 0 else float(np.average(y, weights=w))}
-        card["ece"][view] = {
-            "before": None if n == 0 else expected_calibration_error(y, p_raw[sel], weights=w),
-            "after": None if n == 0 else expected_calibration_error(y, p_calibrated[sel], weights=w)}
+
+    def ece(p):
+        return {v: None if len(y) == 0 else expected_calibration_error(y, p[sel], weights=w)
+                for v, (sel, y, w) in views.items()}
+
+    alternatives = None
+    if score is not None:
+        alternatives = {}
+        for m in CALIBRATIONS:
+            t, b = fit_calibration(m, split, score)
+            q = apply_calibration(t, b, score, p_raw)
+            alternatives[m] = {"temperature": t, "bias": b, "ece_after": ece(q)}
+    elif method != "none":
+        raise ModelError(f"calibration {method!r} needs the model's raw scores")
+    t, b = (alternatives[method]["temperature"], alternatives[method]["bias"]) if alternatives else (1.0, 0.0)
+    p = apply_calibration(t, b, score, p_raw) if score is not None else np.asarray(p_raw, dtype=np.float64)
+    before, after = ece(p_raw), ece(p)
+    card = {"method": _METHOD_TEXT[method], "mode": method, "temperature": float(t), "bias": float(b),
+            "validation": {v: {"n": len(y), "positive_fraction": None if len(y) == 0
+                               else float(np.average(y, weights=w))} for v, (_, y, w) in views.items()},
+            "ece": {v: {"before": before[v], "after": after[v]} for v in views},
+            "alternatives": alternatives}
     fitted = "balanced" if method == "balanced-temperature" else "natural"
-    card["val_ece_before"] = card["ece"][fitted]["before"]
-    card["val_ece_after"] = card["ece"][fitted]["after"]
-    card.update(extra)
-    return card
+    card["val_ece_before"], card["val_ece_after"] = before[fitted], after[fitted]
+    return t, b, p, card
 
 
 def validation_metrics(split, p_natural: np.ndarray) -> dict:

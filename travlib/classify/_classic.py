@@ -32,7 +32,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ._base import Model, ModelError, register_kind
-from ._calibration import calibration_card, check_calibration, fit_calibration, validation_metrics
+from ._calibration import apply_calibration, calibrate, check_calibration, validation_metrics
 from ._data import SplitConfig
 from ._features import GeometryConfig, HogConfig, geometric_features, hog_features
 from ._metrics import logit, sigmoid
@@ -50,14 +50,12 @@ def _fit_card(model: Model, split, t0: float, n_train_used: int | None = None) -
     if len(nat):
         if isinstance(model, CalibratedModel):
             score, p_raw = _batched(model._raw, nat)
-            method = model.config.calibration
-            model.temperature, model.bias = fit_calibration(method, split, score)
-            p = model._calibrated(score, p_raw)
-            calibration = calibration_card(method, model.temperature, model.bias, split, p_raw, p,
-                                           score=model.score_text)
+            model.temperature, model.bias, p, calibration = calibrate(model.config.calibration, split, score,
+                                                                      p_raw)
+            calibration["score"] = model.score_text
         else:
-            (p,) = _batched(lambda x: (model._predict(x),), nat)
-            calibration = calibration_card("none", 1.0, 0.0, split, p, p)
+            (p_raw,) = _batched(lambda x: (model._predict(x),), nat)
+            _, _, p, calibration = calibrate("none", split, None, p_raw)
         metrics = validation_metrics(split, p)
     card = model._make_card(split, metrics, calibration, None, time.perf_counter() - t0)
     card["training"]["n_train_used"] = len(split.train) if n_train_used is None else int(n_train_used)
@@ -97,9 +95,7 @@ class CalibratedModel(Model):
         raise NotImplementedError
 
     def _calibrated(self, score: np.ndarray, p_raw: np.ndarray) -> np.ndarray:
-        if self.temperature == 1.0 and self.bias == 0.0:
-            return np.asarray(p_raw, dtype=np.float64)
-        return sigmoid(np.asarray(score, dtype=np.float64) / self.temperature + self.bias)
+        return apply_calibration(self.temperature, self.bias, score, p_raw)
 
     def _predict(self, patches: np.ndarray) -> np.ndarray:
         return self._calibrated(*self._raw(patches))

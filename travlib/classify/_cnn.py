@@ -45,7 +45,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ._base import Model, ModelError, register_kind
-from ._calibration import calibration_card, check_calibration, fit_calibration, validation_metrics
+from ._calibration import calibrate, check_calibration, validation_metrics
 from ._data import SplitConfig
 from ._metrics import accuracy, auc, sigmoid
 from ._net import TraversabilityNet
@@ -315,12 +315,10 @@ class CNNModel(Model):
         if len(nat):
             z = self._set_logits(nat)
             margin = (z[:, 1] - z[:, 0]).astype(np.float64)
-            t, b = fit_calibration(cfg.calibration, split, margin)
+            t, b, p, calibration = calibrate(cfg.calibration, split, margin)
             check = self._fold(t, b, nat.patches(np.arange(min(len(nat), 2048))), margin)
-            p_raw, p = sigmoid(margin), sigmoid(margin / t + b)
-            calibration = calibration_card(cfg.calibration, t, b, split, p_raw, p,
-                                           fold={"parameter": "net.fc2.bias[1]", "added": self.logit_shift,
-                                                 "max_abs_difference": check})
+            calibration["fold"] = {"parameter": "net.fc2.bias[1]", "added": self.logit_shift,
+                                   "max_abs_difference": check}
             metrics = validation_metrics(split, p)
             metrics["val"].update(loss=best_loss, best_epoch=int(np.argmin([h.get("val_loss", np.inf)
                                                                             for h in history]) + 1))

@@ -50,7 +50,8 @@ def prior_data(tmp_path_factory):
 
 
 SPLIT = SplitConfig(val_by="run", val_fraction=0.4)
-CNN_FAST = CNNConfig(optimizer="adam", batch_size=64, max_epochs=3, patience=3, val_samples=None, split=SPLIT)
+CNN_FAST = CNNConfig(optimizer="adam", batch_size=64, max_epochs=3, patience=3, val_samples=None, threads=1,
+                     split=SPLIT)
 
 
 def test_platt_fit_recovers_temperature_and_bias():

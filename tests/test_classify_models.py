@@ -158,7 +158,9 @@ def test_offset_invariant_and_paper_network():
     import torch
 
     for oi in (True, False):
-        net = TraversabilityNet(offset_invariant=oi).eval()
+        with torch.random.fork_rng():  # fixed weights: some random draws kill every ReLU of the shifted input
+            torch.manual_seed(0)
+            net = TraversabilityNet(offset_invariant=oi).eval()
         with torch.no_grad():
             a, b = net(torch.from_numpy(x)), net(torch.from_numpy(x + 3.0))
         assert torch.allclose(a, b, atol=1e-4) == oi

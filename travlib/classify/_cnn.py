@@ -316,7 +316,7 @@ class CNNModel(Model):
             z = self._set_logits(nat)
             margin = (z[:, 1] - z[:, 0]).astype(np.float64)
             t, b, p, calibration = calibrate(cfg.calibration, split, margin)
-            check = self._fold(t, b, nat.patches(np.arange(min(len(nat), 2048))), margin)
+            check = self._fold(t, b, nat.patches(np.arange(min(len(nat), 512))), margin)
             calibration["fold"] = {"parameter": "net.fc2.bias[1]", "added": self.logit_shift,
                                    "max_abs_difference": check}
             metrics = validation_metrics(split, p)

@@ -34,15 +34,21 @@ PAPER_TURNABILITY = {"evaluation_turn": (0.843, 0.874), "quarry_turn": (0.828, 0
 TABLE_I_DATASETS = tuple(PAPER_TABLE_I)
 
 
-def predict_dataset(model: Model, ds, indices=None, batch_size: int = 8192) -> np.ndarray:
-    """P(positive) of ``ds``'s samples ``indices`` (default: all), read from its memmap in batches."""
+def predict_dataset(model: Model, ds, indices=None, batch_size: int = 8192, raw: bool = False):
+    """P(positive) of ``ds``'s samples ``indices`` (default: all), read from its memmap in batches.
+
+    With ``raw``, ``(raw_proba, predict_proba)`` from one pass (:meth:`~travlib.classify.Model.proba_pair`).
+    """
     model.check_dataset(ds)
     idx = np.arange(len(ds)) if indices is None else np.asarray(indices)
-    out = np.empty(len(idx), dtype=np.float64)
+    before, out = np.empty(len(idx), dtype=np.float64), np.empty(len(idx), dtype=np.float64)
     for a in range(0, len(idx), batch_size):
-        rows = idx[a:a + batch_size]
-        out[a:a + batch_size] = model.predict_proba(np.asarray(ds.patches[rows], dtype=np.float32))
-    return out
+        x = np.asarray(ds.patches[idx[a:a + batch_size]], dtype=np.float32)
+        if raw:
+            before[a:a + batch_size], out[a:a + batch_size] = model.proba_pair(x)
+        else:
+            out[a:a + batch_size] = model.predict_proba(x)
+    return (before, out) if raw else out
 
 
 def _view(ds, balanced: bool, seed: int) -> np.ndarray:
@@ -107,13 +113,14 @@ def evaluate(model: Model | None, datasets, *, balanced: bool = False, n_boot: i
 
 
 def evaluation_table(models: dict[str, Model], datasets, *, views=("balanced", "natural"), n_boot: int = 1000,
-                     seed: int = 0, predictions: dict | None = None):
+                     seed: int = 0, predictions: dict | None = None, raw_predictions: dict | None = None):
     """Long table (pandas) of every model on every dataset and view, one row each.
 
     Columns: ``dataset, view, model, n, runs, positive_fraction, acc, acc_lo, acc_hi, auc,
     auc_lo, auc_hi, ece, auc_note, paper_acc, paper_auc``. ``predictions`` (optional) is a
     dict filled with ``{(model name, dataset name): P over all samples}`` for later plots (NaN
-    outside the views asked for).
+    outside the views asked for); ``raw_predictions`` (optional) the same with the models' P
+    before calibration (from the same pass, :meth:`~travlib.classify.Model.proba_pair`).
     """
     import pandas as pd
 
@@ -127,11 +134,13 @@ def evaluation_table(models: dict[str, Model], datasets, *, views=("balanced", "
                 m.check_dataset(ds)
             except ModelError:
                 continue  # e.g. a traversability model on a turn dataset
-            if "natural" in views:
-                p_all = predict_dataset(m, ds)
-            else:  # only the samples of the views asked for
-                need = np.unique(np.concatenate([_view(ds, v == "balanced", seed) for v in views]))
-                p_all = np.full(len(ds), np.nan)
+            need = (np.arange(len(ds)) if "natural" in views else  # else only the samples of the views
+                    np.unique(np.concatenate([_view(ds, v == "balanced", seed) for v in views])))
+            p_all, raw_all = np.full(len(ds), np.nan), np.full(len(ds), np.nan)
+            if raw_predictions is not None:
+                raw_all[need], p_all[need] = predict_dataset(m, ds, need, raw=True)
+                raw_predictions[(mname, dname)] = raw_all
+            else:
                 p_all[need] = predict_dataset(m, ds, need)
             if predictions is not None:
                 predictions[(mname, dname)] = p_all
@@ -206,14 +215,17 @@ def check_targets(table, view: str = "balanced", cnn: str = "CNN", fb: str = "FB
     return pd.DataFrame(rows).set_index("dataset")
 
 
-def calibration_table(model, datasets, views=("natural", "balanced"), seed: int = 0):
+def calibration_table(model, datasets, views=("natural", "balanced"), seed: int = 0, name: str | None = None,
+                      predictions: dict | None = None, raw_predictions: dict | None = None):
     """Calibration of ``model`` per dataset and view (pandas), before and after its calibration.
 
     Columns: ``dataset, view, n, positive_fraction`` (the observed rate), ``mean P before``,
     ``mean P after`` (a model calibrated for the view's prior has a mean P close to the observed
     rate), ``ECE before``, ``ECE after``. "Before" is :meth:`~travlib.classify.Model.raw_proba`
     (the trained model without its calibration), "after" what ``predict_proba`` returns; both come
-    from one pass of the model (:meth:`~travlib.classify.Model.proba_pair`).
+    from one pass of the model (:meth:`~travlib.classify.Model.proba_pair`), or from the dicts
+    ``raw_predictions`` and ``predictions`` of :func:`evaluation_table` under ``(name, dataset)``
+    when they hold every sample needed.
     """
     import pandas as pd
 
@@ -226,10 +238,14 @@ def calibration_table(model, datasets, views=("natural", "balanced"), seed: int 
         need = np.unique(np.concatenate(list(per_view.values())))
         if len(need) == 0:
             continue
-        before, after = np.full(len(ds), np.nan), np.full(len(ds), np.nan)
-        for a in range(0, len(need), 8192):
-            rows_ = need[a:a + 8192]
-            before[rows_], after[rows_] = model.proba_pair(np.asarray(ds.patches[rows_], dtype=np.float32))
+        key = (name, dname)
+        if (predictions is not None and raw_predictions is not None and key in predictions
+                and key in raw_predictions and np.isfinite(predictions[key][need]).all()
+                and np.isfinite(raw_predictions[key][need]).all()):
+            before, after = raw_predictions[key], predictions[key]
+        else:
+            before, after = np.full(len(ds), np.nan), np.full(len(ds), np.nan)
+            before[need], after[need] = predict_dataset(model, ds, need, raw=True)
         for view, idx in per_view.items():
             if len(idx) == 0:
                 continue

@@ -192,7 +192,7 @@ def fit_temperature(margin: np.ndarray, y: np.ndarray, weights: np.ndarray | Non
 
 
 def fit_temperature_bias(margin: np.ndarray, y: np.ndarray, weights: np.ndarray | None = None,
-                         bounds=(0.05, 20.0)) -> tuple[float, float]:
+                         bounds=(1e-3, 1e3)) -> tuple[float, float]:
     """``(T, b)`` minimising the log loss of ``sigmoid(margin / T + b)`` (Platt scaling).
 
     As in Platt (1999) the targets are ``(N+ + 1) / (N+ + 2)`` for positives and ``1 / (N- + 2)``

@@ -62,7 +62,8 @@ def plot_reliability(y, p, ax=None, label: str | None = None, n_bins: int = N_BI
     ax = _axes(ax)
     c = reliability_curve(y, p, n_bins)
     ok = c["count"] > 0
-    ax.plot(c["mean_predicted"][ok], c["positive_rate"][ok], "o-", label=label, **kw)
+    kw = {"marker": "o", "ls": "-", **kw}
+    ax.plot(c["mean_predicted"][ok], c["positive_rate"][ok], label=label, **kw)
     ax.plot([0, 1], [0, 1], ":", color="0.5", lw=0.8)
     ax.set(xlabel="predicted P(positive)", ylabel="observed positive fraction", xlim=(0, 1), ylim=(0, 1))
     ax.set_aspect("equal")

@@ -17,6 +17,10 @@ from ._data import check_same_kind, make_split, resolve_dataset
 
 MODEL_FILE = "model.npz"
 
+#: Version of the training procedure, in the cache key: raised when training or calibration changes what
+#: a config produces (2: validation on the natural mix, calibration for it, cards with both views).
+PROCEDURE_VERSION = 2
+
 
 def datasets_key(datasets) -> list[dict]:
     """What identifies training data in a cache key: each dataset's name, spec hash, terrains and size."""
@@ -29,15 +33,20 @@ def datasets_key(datasets) -> list[dict]:
 #: regression on 12 geometric features gain little beyond these, and HOG costs about 0.3 ms a patch.
 FEATURE_MODEL_SAMPLES = {"default": {"hog-rf": 40_000, "geometric": 20_000}}
 
+#: torch threads of the CNN kinds by profile (others: the config's 2). The smoke profile's few small
+#: batches gain nothing from a second thread and lose much when the other core is busy (measured on 2
+#: shared cores under load: 2,280 training samples/s with 1 thread, 670 with 2).
+CNN_THREADS = {"smoke": 1}
+
 
 def training_config(kind: str, profile=None, **changes):
     """The default config of ``kind`` at the scale of ``profile`` (default: the current one).
 
     CNN kinds take their epochs from the profile (``cnn_epochs``, ``cnn_samples_per_epoch``;
     the turn-in-place datasets are small, so ``turn-cnn`` makes full passes, at most 5 times
-    ``cnn_epochs`` and at most its config's ``max_epochs``); ``hog-rf`` and ``geometric`` train
-    on at most :data:`FEATURE_MODEL_SAMPLES` samples of the profile (all at the paper profile,
-    as the paper's FB); ``changes`` override fields of the config.
+    ``cnn_epochs`` and at most its config's ``max_epochs``; :data:`CNN_THREADS`); ``hog-rf`` and
+    ``geometric`` train on at most :data:`FEATURE_MODEL_SAMPLES` samples of the profile (all at
+    the paper profile, as the paper's FB); ``changes`` override fields of the config.
     """
     from dataclasses import replace
 
@@ -52,6 +61,8 @@ def training_config(kind: str, profile=None, **changes):
             cfg = replace(cfg, max_epochs=min(5 * p.cnn_epochs, cfg.max_epochs))
         else:
             cfg = replace(cfg, max_epochs=p.cnn_epochs, samples_per_epoch=p.cnn_samples_per_epoch)
+        if p.name in CNN_THREADS:
+            cfg = replace(cfg, threads=CNN_THREADS[p.name])
     cap = FEATURE_MODEL_SAMPLES.get(p.name, {}).get(kind)
     if cap is not None:
         cfg = replace(cfg, max_train_samples=cap)
@@ -88,7 +99,8 @@ def train_model(kind: str, datasets, config=None, *, progress: bool = True, cach
     if not cache:
         model.fit(make_split(datasets, model.config.split), progress=progress)
         return model
-    key = {"kind": kind, "format": FORMAT_VERSION, "config": model.config, "datasets": datasets_key(datasets)}
+    key = {"kind": kind, "format": FORMAT_VERSION, "procedure": PROCEDURE_VERSION, "config": model.config,
+           "datasets": datasets_key(datasets)}
     folder = cached("model", key, build, model_kind=kind)
     return load_model(folder / MODEL_FILE)
 

@@ -15,8 +15,11 @@ Usage::
 
 ``--tiny`` uses the smoke profile's datasets, 2 epochs of 2,000 samples and the target of the
 epochs themselves (it checks the script, not the speed). Dataset simulation (if the datasets
-are not cached) is not timed. Timings on a shared machine are noisy; the JSON says how many
-cores were visible and the load average at the start.
+are not cached) is not timed. The training time includes the final calibration (temperature and
+bias on the natural mix of the validation split, :mod:`travlib.classify._calibration`); the AUC
+the target is judged on does not depend on it (the per-epoch AUC is the network's raw margin).
+Timings on a shared machine are noisy; the JSON says how many cores were visible and the load
+average at the start.
 """
 
 from __future__ import annotations
@@ -115,6 +118,8 @@ def main(argv=None) -> int:
            "reached": reached or None, "train_wall_s": round(train_wall, 2), "epochs": curve,
            "inference_patches_per_s": round(inference, 1),
            "samples_per_s_by_epoch": [h.get("samples_per_s") for h in model.card["history"]],
+           "calibration": {k: (model.card["calibration"] or {}).get(k)
+                           for k in ("mode", "temperature", "bias", "validation", "ece")},
            "config": model.card["config"], "shipped_model_provisional": None if shipped is None
            else shipped.card.get("provisional")}
     print(json.dumps(out, indent=1))

@@ -1,16 +1,39 @@
 """Train and write the shipped models: ``travlib/data/models/p3at_cnn.npz`` and ``p3at_turn_cnn.npz``.
 
-The one command that reproduces them (about an hour on 2 cores at the paper profile, most
-of it simulating the datasets if they are not cached yet)::
+The one command that reproduces them::
 
     TRAVLIB_PROFILE=paper .venv/bin/python tools/ship_models.py
 
-It trains ``cnn`` on the profile's ``training`` dataset and ``turn-cnn`` on ``training_turn``
-with :func:`travlib.classify.training_config` (the seed is the config's), scores them on
-``evaluation`` (balanced view) and ``evaluation_turn`` / ``quarry_turn``, writes the scores
-into the model cards and writes each model with a readable copy of its card
-(``*.card.json``). A model trained on other data (``--training DIR`` ...) or at a smaller
-profile must be marked ``--provisional "why"``: its card then says so.
+What it does, for ``cnn`` on the profile's ``training`` dataset, then ``turn-cnn`` on
+``training_turn`` (simulated first if the cache does not hold them):
+
+1. :func:`travlib.classify.train_model` with :func:`travlib.classify.training_config` of the
+   profile (seeded; at the paper profile the CNN draws 15,000 samples per epoch for at most
+   60 epochs from the balanced view, with early stopping on the balanced view of the held-out
+   terrains; the turn CNN makes full passes, at most 40 epochs). A model already in the cache
+   (same config, datasets and training procedure) is loaded instead.
+2. Calibration is the config's default, ``"natural"``: a temperature and a bias fitted on every
+   sample of the held-out terrains (their natural class mix), the bias folded into
+   ``net.fc2.bias[1]`` so that ``predict_proba == softmax(net(x) / temperature)[:, 1]``. The
+   card records the method, ``T``, ``b``, the validation class mix and the ECE before and
+   after on the natural and the balanced validation view.
+3. Scores on ``evaluation`` (``evaluation_turn`` and ``quarry_turn``), written into the card:
+   ``metrics.evaluation`` on the balanced view (Table I's protocol; what
+   ``benchmarks/train_speed.py`` compares with), ``metrics.evaluation_natural`` on the natural
+   class mix (ACC, AUC with bootstrap intervals over runs, ECE), and ``metrics.calibration``
+   (mean P against the observed positive fraction and the ECE before and after calibration,
+   per dataset and view).
+4. Writes each model and a readable copy of its card (``*.card.json``) and prints one JSON
+   line per model.
+
+Time at the paper profile with the datasets cached: about 10 minutes on 2 cores, most of it
+the CNN's training (at most 900,000 samples at about 2,300 per second on one core measured
+under load, i.e. at most 6.5 minutes, less with early stopping), then 1 to 2 minutes of
+inference (per-epoch validation on 5,000 samples, the natural validation split, the natural
+evaluation set of about 175,000 samples) and under a minute for the turn CNN. Simulating the
+paper-profile datasets when they are not cached takes hours. A model trained on other data
+(``--training DIR`` ...) or at a smaller profile must be marked ``--provisional "why"``: its
+card then says so.
 """
 
 from __future__ import annotations
@@ -29,7 +52,7 @@ def ship(kind: str, training, evaluation: list, out_dir: Path, provisional: str 
     from dataclasses import replace
 
     from travlib.cache import write_json
-    from travlib.classify import SHIPPED_FILES, evaluate, train_model, training_config
+    from travlib.classify import SHIPPED_FILES, calibration_table, evaluate, train_model, training_config
     from travlib.profiles import current_profile
 
     config = training_config(kind)
@@ -37,18 +60,26 @@ def ship(kind: str, training, evaluation: list, out_dir: Path, provisional: str 
         config = replace(config, split=replace(config.split, balance=balance))
     model = train_model(kind, [training], config, progress=True)
     res = evaluate(model, evaluation, balanced=True, n_boot=n_boot) if evaluation else {"datasets": {}}
+    natural = evaluate(model, evaluation, balanced=False, n_boot=n_boot) if evaluation else {"datasets": {}}
+    cal = calibration_table(model, evaluation).reset_index() if evaluation else None
     card = model.card
     card["name"] = f"shipped:{kind}"
     card["profile"] = current_profile().name
     card["metrics"]["evaluation"] = {"view": "balanced", **res["datasets"]}
+    card["metrics"]["evaluation_natural"] = {"view": "natural", **natural["datasets"]}
+    card["metrics"]["calibration"] = [] if cal is None else cal.to_dict(orient="records")
     card["provisional"] = provisional is not None
     card["note"] = provisional or f"trained at the {current_profile().name} profile by tools/ship_models.py"
     path = out_dir / SHIPPED_FILES[kind]
     model.save(path)
     write_json(path.with_suffix(".card.json"), card)
+    c = card["calibration"] or {}
     return {"kind": kind, "file": str(path), "size_bytes": path.stat().st_size,
+            "calibration": {k: c.get(k) for k in ("mode", "temperature", "bias", "validation", "ece")},
             "evaluation": {k: {m: v.get(m) for m in ("n", "acc", "auc", "ece")}
-                           for k, v in res["datasets"].items()}}
+                           for k, v in res["datasets"].items()},
+            "evaluation_natural": {k: {m: v.get(m) for m in ("n", "positive_fraction", "acc", "auc", "ece")}
+                                   for k, v in natural["datasets"].items()}}
 
 
 def main(argv=None) -> int:

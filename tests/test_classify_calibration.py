@@ -66,6 +66,22 @@ def test_platt_fit_recovers_temperature_and_bias():
     assert fit_temperature_bias(sep, np.r_[np.zeros(50, bool), np.ones(50, bool)])[0] > 0.3
 
 
+def test_natural_calibration_weights_the_validation_classes_to_the_training_prior():
+    from travlib.classify._calibration import prior_weights
+
+    rng = np.random.default_rng(1)
+    m = rng.normal(0.0, 2.0, 200_000)
+    y = rng.random(len(m)) < sigmoid(m - 1.0)  # a validation set about 35 % positive
+    w = prior_weights(y, 0.6)
+    assert np.average(y, weights=w) == pytest.approx(0.6)
+    t0, b0 = fit_temperature_bias(m, y)
+    t1, b1 = fit_temperature_bias(m, y, w)
+    # a change of prior moves the log odds by the difference of the priors' log odds, nothing else
+    shift = np.log(0.6 / 0.4) - np.log(y.mean() / (1 - y.mean()))
+    assert t1 == pytest.approx(t0, rel=0.02) and b1 - b0 == pytest.approx(shift, abs=0.03)
+    assert np.all(prior_weights(y, None) == 1) and np.all(prior_weights(np.ones(5, bool), 0.5) == 1)
+
+
 def test_shift_prior_is_bayes_rule():
     p = np.array([0.1, 0.5, 0.9])
     q = shift_prior(p, 0.5, 0.2)
@@ -127,6 +143,7 @@ def test_cards_record_the_calibration(walls_data):
     assert {"method", "mode", "temperature", "bias", "validation", "ece", "fold", "val_ece_before",
             "val_ece_after"} <= set(cal)
     assert cal["mode"] == "natural" and cal["temperature"] == model.temperature
+    assert cal["training_positive_fraction"] == pytest.approx(train.labels.mean())
     assert cal["fold"]["parameter"] == "net.fc2.bias[1]" and cal["fold"]["added"] == model.logit_shift
     assert cal["fold"]["max_abs_difference"] < 1e-6
     for view in ("natural", "balanced"):
@@ -182,7 +199,7 @@ def test_feature_models_calibrate_or_not(kind, walls_data):
 def test_configs_and_old_cards():
     configs = (CNNConfig(), HogForestConfig(), GeometricConfig())
     assert {c.calibration for c in configs} == {"natural"}
-    assert set(CALIBRATIONS) == {"natural", "balanced-temperature", "none"}
+    assert set(CALIBRATIONS) == {"natural", "natural-validation", "balanced-temperature", "none"}
     with pytest.raises(ModelError, match="calibration"):
         CNNConfig(calibration="isotonic")
     # a card of before the calibration field (``calibrate: true``) loads as temperature scaling on the

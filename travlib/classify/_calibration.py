@@ -10,8 +10,18 @@ Why
 Methods (the ``calibration`` field of every calibratable kind's config)
     ``"natural"`` (default)
         ``p = sigmoid(score / T + b)`` with ``T`` and ``b`` minimising the log loss on the
-        **natural class mix** of the validation split (every sample of the held-out terrains
-        or runs, :attr:`~travlib.classify._data.TrainingSplit.val_natural`).
+        natural samples of the validation split (every sample of the held-out terrains or
+        runs, :attr:`~travlib.classify._data.TrainingSplit.val_natural`), their two classes
+        weighted so that the positive fraction is that of **all** the training data's samples
+        (:attr:`~travlib.classify._data.TrainingSplit.natural_positive_fraction`). The held-out
+        terrains are needed for the shape of the calibration (the network is over-confident on
+        the terrains it trained on), but they are a few terrains, whose own class mix is a
+        noisy estimate of the prior: on the default profile's data, 4 held-out terrains were
+        50 % traversable, all 30 training terrains 57 % and the 10 evaluation terrains 56 %.
+        The class labels of all training samples estimate it better (no model output is
+        involved, so using the training terrains costs nothing).
+    ``"natural-validation"``
+        The same without the weights: the held-out samples' own class mix.
     ``"balanced-temperature"``
         ``p = sigmoid(score / T)``, ``T`` minimising the log loss on the validation split in the
         training view (balanced): calibrated for a 50/50 prior (the previous default, kept for
@@ -25,6 +35,7 @@ logistic regression's linear term, the smoothed log odds of the forest's vote fr
 Card (``card["calibration"]``, :func:`calibrate`)
     ``method`` (text), ``mode`` (one of :data:`CALIBRATIONS`), ``temperature``, ``bias``,
     ``validation`` (``natural`` / ``balanced``: samples and positive fraction of each view),
+    ``training_positive_fraction`` (of all the training datasets' samples: the prior of ``"natural"``),
     ``ece`` (``natural`` / ``balanced``: ``before`` and ``after``), ``alternatives`` (``T``,
     ``b`` and the ECE after calibration of every method, fitted on the same samples, for
     comparison), and ``val_ece_before`` / ``val_ece_after`` on the view the calibration was
@@ -46,10 +57,13 @@ from ._metrics import (
 )
 
 #: Calibration methods (module docstring).
-CALIBRATIONS = ("natural", "balanced-temperature", "none")
+CALIBRATIONS = ("natural", "natural-validation", "balanced-temperature", "none")
 
 _METHOD_TEXT = {
-    "natural": "temperature and bias (Platt scaling) on the natural class mix of the validation split",
+    "natural": "temperature and bias (Platt scaling) on every sample of the validation split, its classes "
+               "weighted to the natural class mix of all training samples",
+    "natural-validation": "temperature and bias (Platt scaling) on every sample of the validation split "
+                          "(its own class mix)",
     "balanced-temperature": "temperature scaling on the validation split in the training view (balanced)",
     "none": "none",
 }
@@ -76,10 +90,23 @@ def fit_calibration(method: str, split, score_natural: np.ndarray) -> tuple[floa
     if method == "none" or len(split.val_natural) == 0:
         return 1.0, 0.0
     views = _views(split, score_natural)
-    if method == "natural":
+    if method == "natural-validation":
         return fit_temperature_bias(*views["natural"])
+    if method == "natural":
+        s, y, _ = views["natural"]
+        return fit_temperature_bias(s, y, prior_weights(y, split.natural_positive_fraction))
     s, y, w = views["balanced"]
     return fit_temperature(s, y, w), 0.0
+
+
+def prior_weights(y: np.ndarray, positive_fraction: float | None) -> np.ndarray:
+    """Per-sample weights giving labels ``y`` the positive fraction ``positive_fraction`` (ones when either
+    is degenerate)."""
+    y = np.asarray(y, dtype=bool)
+    have = y.mean() if len(y) else 0.0
+    if positive_fraction is None or not (0 < have < 1 and 0 < positive_fraction < 1):
+        return np.ones(len(y))
+    return np.where(y, positive_fraction / have, (1 - positive_fraction) / (1 - have))
 
 
 def apply_calibration(temperature: float, bias: float, score: np.ndarray, p_raw: np.ndarray | None = None):
@@ -126,6 +153,7 @@ def calibrate(method: str, split, score: np.ndarray | None, p_raw: np.ndarray | 
     card = {"method": _METHOD_TEXT[method], "mode": method, "temperature": float(t), "bias": float(b),
             "validation": {v: {"n": len(y), "positive_fraction": None if len(y) == 0
                                else float(np.average(y, weights=w))} for v, (_, y, w) in views.items()},
+            "training_positive_fraction": split.natural_positive_fraction,
             "ece": {v: {"before": before[v], "after": after[v]} for v in views},
             "alternatives": alternatives}
     fitted = "balanced" if method == "balanced-temperature" else "natural"

@@ -8,8 +8,9 @@ logistic regression as its standardisation and coefficients. Prediction always r
 these arrays, so a saved and reloaded model gives identical probabilities.
 
 Calibration (``calibration`` of their configs, :mod:`travlib.classify._calibration`)
-    FB and GEO are calibrated as the CNN is, by default for the natural class mix of the
-    validation split: ``P = sigmoid(score / T + b)``, where ``score`` is GEO's linear term
+    FB and GEO are calibrated as the CNN is, by default for the natural class mix (of the
+    training data, fitted on the validation split): ``P = sigmoid(score / T + b)``, where
+    ``score`` is GEO's linear term
     (the logistic regression's log odds, fitted on the balanced view) and, for FB, the log
     odds of the forest's vote fraction smoothed by half a vote, ``logit((K p + 0.5) / (K + 1))``
     for ``K`` trees (a fraction of 0 or 1 has no finite log odds). ``(T, b)`` are stored beside
@@ -129,7 +130,7 @@ class HogForestConfig:
     min_samples_leaf : int
     n_jobs : int
         Processes of the forest's fit.
-    calibration : {"natural", "balanced-temperature", "none"}
+    calibration : {"natural", "natural-validation", "balanced-temperature", "none"}
         See the module docstring.
     max_train_samples : int or None
         Train on at most this many samples of the training split (seeded subset); ``None``: all.
@@ -238,7 +239,7 @@ class GeometricConfig:
     geometry : GeometryConfig
     C : float
         Inverse L2 regularisation of the logistic regression.
-    calibration : {"natural", "balanced-temperature", "none"}
+    calibration : {"natural", "natural-validation", "balanced-temperature", "none"}
         See the module docstring.
     max_train_samples : int or None
         Train on at most this many samples of the training split (seeded subset); ``None``: all.

@@ -16,10 +16,11 @@ Training (:meth:`CNNModel.fit`)
 
 Calibration (``CNNConfig.calibration``, :mod:`travlib.classify._calibration`)
     Default ``"natural"``: ``P = sigmoid(margin / T + b)``, ``margin = z1 - z0`` of the trained
-    network, with ``T`` and ``b`` minimising the log loss on the natural class mix of the
-    held-out validation terrains (or runs): the probabilities of the class mix the robot
-    meets, not of the 50/50 view the network trained on. The bias is folded into the network,
-    ``net.fc2.bias[1] += b * T``, so the agreed contract holds as it is:
+    network, with ``T`` and ``b`` minimising the log loss on every sample of the held-out
+    validation terrains (or runs), their classes weighted to the natural class mix of all
+    training samples: the probabilities of the class mix the robot meets, not of the 50/50
+    view the network trained on (``"natural-validation"``: the held-out samples' own mix). The
+    bias is folded into the network, ``net.fc2.bias[1] += b * T``, so the agreed contract holds:
     ``predict_proba(x) == softmax(net(x) / temperature)[:, 1]`` (the dense-map engine relies on
     it and on ``net.conv1_weight()``). ``logit_shift`` is the amount added (``b * T`` as
     float32 stores it); :meth:`CNNModel.raw_proba` subtracts it to give the network's
@@ -81,7 +82,7 @@ class CNNConfig:
         calibration and the card's metrics use all of them).
     threads : int
         torch threads while training.
-    calibration : {"natural", "balanced-temperature", "none"}
+    calibration : {"natural", "natural-validation", "balanced-temperature", "none"}
         How the probabilities are calibrated on the validation split (module docstring).
     split : SplitConfig
         Class balance and validation split.

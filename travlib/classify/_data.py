@@ -161,6 +161,9 @@ class TrainingSplit:
         self.datasets = list(datasets)
         self.train, self.val = train, val
         self.val_natural = val if val_natural is None else val_natural
+        labels = np.concatenate([ds.labels for ds in self.datasets]) if self.datasets else np.zeros(0, bool)
+        #: Positive fraction of every sample of the datasets (their natural class mix).
+        self.natural_positive_fraction = float(labels.mean()) if len(labels) else None
         self.config = config
         self.val_by_used = val_by_used
         self.val_groups = val_groups
@@ -189,6 +192,7 @@ class TrainingSplit:
                 "n_train": len(self.train), "n_val": len(self.val),
                 "train_positive_fraction": self.train.positive_fraction,
                 "val_positive_fraction": self.val.positive_fraction,
+                "natural_positive_fraction": self.natural_positive_fraction,
                 "n_val_natural": len(self.val_natural),
                 "val_natural_positive_fraction": self.val_natural.positive_fraction}
 

@@ -18,8 +18,9 @@ from ._data import check_same_kind, make_split, resolve_dataset
 MODEL_FILE = "model.npz"
 
 #: Version of the training procedure, in the cache key: raised when training or calibration changes what
-#: a config produces (2: validation on the natural mix, calibration for it, cards with both views).
-PROCEDURE_VERSION = 2
+#: a config produces (3: calibration for the natural class mix of the training data, fitted on every
+#: sample of the held-out groups; cards with both validation views).
+PROCEDURE_VERSION = 3
 
 
 def datasets_key(datasets) -> list[dict]:

@@ -4,7 +4,7 @@
 
     travlib train --kind cnn|turn-cnn|hog-rf|geometric|baseline --data DATASET... --out MODEL
                   [--seed S] [--epochs N] [--optimizer adadelta|adam] [--balance view|weights|none]
-                  [--val-by terrain|run] [--calibration natural|balanced-temperature|none]
+                  [--val-by terrain|run] [--calibration natural|natural-validation|balanced-temperature|none]
                   [--no-cache] [--json]
     travlib evaluate [--model MODEL] --data DATASET... [--balanced] [--n-boot N] [--json]
 
@@ -13,7 +13,8 @@
 ``train --json`` prints one line with ``kind, out, label_kind, n_train, n_val, val_acc,
 val_auc, calibration, temperature, bias, val_positive_fraction_natural, training_wall_s,
 data_hash``. ``--calibration`` (the CNN kinds, ``hog-rf``, ``geometric``): ``natural``
-(default: temperature and bias on the natural class mix of the validation split),
+(default: temperature and bias on the validation split, weighted to the natural class mix
+of the training data), ``natural-validation`` (the validation split's own mix),
 ``balanced-temperature`` (temperature only, on the balanced validation view) or ``none``.
 ``evaluate`` uses the shipped model by default (the turnability model for turn datasets),
 scores the natural class mix (``--balanced``: the class-balanced view, as Table I) and prints
@@ -130,9 +131,10 @@ def register(subparsers) -> None:
                    help="class balance: the balanced view (default), class weights, or none")
     p.add_argument("--val-by", choices=["terrain", "run"], default=None,
                    help="hold out whole terrains (default) or runs for validation")
-    p.add_argument("--calibration", choices=["natural", "balanced-temperature", "none"], default=None,
-                   help="calibration on the validation split: temperature and bias on its natural class mix "
-                        "(default), temperature on its balanced view, or none")
+    p.add_argument("--calibration", choices=["natural", "natural-validation", "balanced-temperature", "none"],
+                   default=None, help="calibration on the validation split: temperature and bias for the "
+                   "training data's natural class mix (default) or the validation split's own, temperature "
+                   "on its balanced view, or none")
     p.add_argument("--no-cache", action="store_true", help="train even if the cache has this model")
     p.add_argument("--json", action="store_true", help="print one line of JSON (no progress bar)")
     p.set_defaults(func=_cmd_train)

@@ -13,10 +13,11 @@ What it does, for ``cnn`` on the profile's ``training`` dataset, then ``turn-cnn
    terrains; the turn CNN makes full passes, at most 40 epochs). A model already in the cache
    (same config, datasets and training procedure) is loaded instead.
 2. Calibration is the config's default, ``"natural"``: a temperature and a bias fitted on every
-   sample of the held-out terrains (their natural class mix), the bias folded into
+   sample of the held-out terrains, their classes weighted to the natural class mix of all
+   training samples (:mod:`travlib.classify._calibration`), the bias folded into
    ``net.fc2.bias[1]`` so that ``predict_proba == softmax(net(x) / temperature)[:, 1]``. The
-   card records the method, ``T``, ``b``, the validation class mix and the ECE before and
-   after on the natural and the balanced validation view.
+   card records the method, ``T``, ``b``, the class mixes and the ECE before and after on the
+   natural and the balanced validation view, and the same for every other method.
 3. Scores on ``evaluation`` (``evaluation_turn`` and ``quarry_turn``), written into the card:
    ``metrics.evaluation`` on the balanced view (Table I's protocol; what
    ``benchmarks/train_speed.py`` compares with), ``metrics.evaluation_natural`` on the natural

@@ -106,4 +106,8 @@ def test_evaluation_table_has_every_dataset(tmp_path):
     assert set(res["datasets"]) == {"evaluation", "quarry", "single"} and res["view"] == "balanced"
     assert {"n", "acc", "auc", "acc_ci", "auc_ci", "ece"} <= set(res["datasets"]["quarry"])
     assert res["datasets"]["single"]["auc"] is None and res["datasets"]["single"]["auc_note"]
+    p, raw = {}, {}  # one pass serves both views
+    natural = evaluate(models["GEO"], sets, n_boot=50, predictions=p, raw_predictions=raw)
+    assert all(np.isfinite(p[k]).all() and np.isfinite(raw[k]).all() for k in natural["datasets"])
+    assert evaluate(models["GEO"], sets, balanced=True, n_boot=50, predictions=p) == res
     assert set(PAPER_TABLE_I) == {"evaluation", "quarry", "sullens", "gravelpit", "eth_asl", "slope", "bars"}

@@ -27,12 +27,14 @@ What it does, for ``cnn`` on the profile's ``training`` dataset, then ``turn-cnn
 4. Writes each model and a readable copy of its card (``*.card.json``) and prints one JSON
    line per model.
 
-Time at the paper profile with the datasets cached: about 10 minutes on 2 cores, most of it
-the CNN's training (at most 900,000 samples at about 2,300 per second on one core measured
-under load, i.e. at most 6.5 minutes, less with early stopping), then 1 to 2 minutes of
-inference (per-epoch validation on 5,000 samples, the natural validation split, the natural
-evaluation set of about 175,000 samples) and under a minute for the turn CNN. Simulating the
-paper-profile datasets when they are not cached takes hours. A model trained on other data
+Time at the paper profile with the datasets cached (an estimate from default-profile runs on one
+core of a busy machine, not a measurement at the paper profile): at most about 12 minutes on 2
+cores, most of it the CNN's training (at most 900,000 samples at about 2,300 per second, i.e. at
+most 6.5 minutes, less with early stopping), then 3 to 4 minutes of inference (per-epoch
+validation on 5,000 samples, up to 300,000 in all; the natural validation split, about 80,000;
+one pass over the natural evaluation set, about 175,000, serves both views and the calibration
+table) and under a minute for the turn CNN. Simulating the paper-profile datasets when they are
+not cached takes hours. A model trained on other data
 (``--training DIR`` ...) or at a smaller profile must be marked ``--provisional "why"``: its
 card then says so.
 """
@@ -60,9 +62,14 @@ def ship(kind: str, training, evaluation: list, out_dir: Path, provisional: str 
     if balance is not None:
         config = replace(config, split=replace(config.split, balance=balance))
     model = train_model(kind, [training], config, progress=True)
-    res = evaluate(model, evaluation, balanced=True, n_boot=n_boot) if evaluation else {"datasets": {}}
-    natural = evaluate(model, evaluation, balanced=False, n_boot=n_boot) if evaluation else {"datasets": {}}
-    cal = calibration_table(model, evaluation).reset_index() if evaluation else None
+    natural, res, cal = {"datasets": {}}, {"datasets": {}}, None
+    if evaluation:  # one pass of the model over each dataset serves both views and the calibration table
+        p, raw = {}, {}
+        natural = evaluate(model, evaluation, n_boot=n_boot, predictions=p, raw_predictions=raw)
+        res = evaluate(model, evaluation, balanced=True, n_boot=n_boot, predictions=p)
+        cal = calibration_table(model, evaluation, name=kind,
+                                predictions={(kind, k): v for k, v in p.items()},
+                                raw_predictions={(kind, k): v for k, v in raw.items()}).reset_index()
     card = model.card
     card["name"] = f"shipped:{kind}"
     card["profile"] = current_profile().name

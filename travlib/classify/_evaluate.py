@@ -85,13 +85,16 @@ def _unique_names(datasets) -> list[str]:
 
 
 def evaluate(model: Model | None, datasets, *, balanced: bool = False, n_boot: int = 1000, seed: int = 0,
-             name: str | None = None) -> dict:
+             name: str | None = None, predictions: dict | None = None,
+             raw_predictions: dict | None = None) -> dict:
     """Score ``model`` on every dataset: ``{"model": ..., "view": ..., "datasets": {NAME: row}}``.
 
     ``model=None`` uses the shipped model matching each dataset's labels (:func:`default_model_for`).
     A row has ``n, runs, positive_fraction, acc, auc, acc_ci, auc_ci, ece`` (and ``auc_note``
     when the AUC is undefined). A model that does not fit a dataset (robot, patch, labels) is a
-    :class:`ModelError`.
+    :class:`ModelError`. ``predictions`` (optional): a dict ``{NAME: P of every sample}`` reused
+    where it covers the view and filled otherwise (NaN outside the view), so that a second call on
+    the other view predicts nothing again; ``raw_predictions`` the same with P before calibration.
     """
     from ._data import resolve_dataset
 
@@ -102,8 +105,18 @@ def evaluate(model: Model | None, datasets, *, balanced: bool = False, n_boot: i
     rows = {}
     for m, ds, nm in zip(models, datasets, _unique_names(datasets), strict=True):
         idx = _view(ds, balanced, seed)
-        p_all = np.full(len(ds), np.nan)
-        p_all[idx] = predict_dataset(m, ds, idx)
+        have = predictions.get(nm) if predictions is not None else None
+        if have is not None and np.isfinite(have[idx]).all():
+            p_all = have
+        else:
+            p_all = np.full(len(ds), np.nan)
+            if raw_predictions is not None:
+                raw_predictions[nm] = np.full(len(ds), np.nan)
+                raw_predictions[nm][idx], p_all[idx] = predict_dataset(m, ds, idx, raw=True)
+            else:
+                p_all[idx] = predict_dataset(m, ds, idx)
+            if predictions is not None:
+                predictions[nm] = p_all
         rows[nm] = _score_view(ds, p_all, balanced, n_boot, seed)
         if model is None:
             rows[nm]["model"] = model_name(m, f"shipped:{m.kind}")

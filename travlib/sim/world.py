@@ -65,16 +65,17 @@ class PhysicsConfig:
     heightfield at half resolution (every second vertex: 3.9 cm on the 2 cm
     training maps), built lazily as tiles. :meth:`reference`: 240 Hz, 50
     iterations, the whole map at full resolution. Measured with
-    ``benchmarks/sim_speed.py`` (60 straight and 60 turn runs on the training
-    terrains, 2 cores): production runs at 25-31 x real time per core against
-    2 x for the reference, and gives the same traversability label on 97.9 %
-    of the samples (66 % of the reference's few non-traversable ones; 99 % of
-    the traversable ones) and the same turnability on 97 % of turn runs. The
-    reference run with tiles, a change that only perturbs round-off, agrees with
-    itself on 99.3 % (85 % of non-traversable samples): the labels are chaotic
-    near the threshold. Halving the step (80 Hz) or using the full-resolution
-    heightfield costs more speed than it buys agreement; 20 Hz or a third of the
-    resolution lose more agreement.
+    ``benchmarks/sim_speed.py`` (60 straight runs of 20 s and 60 turn runs on the
+    training terrains, 2 cores): production runs at 33-37 x real time per core
+    against 2.5 x for the reference, and gives the same traversability label on
+    87 % of the samples (96 % of the reference's clear traversable samples, 80 % of
+    its clear non-traversable ones, 75 % of all its non-traversable ones) and the
+    same turnability on 80 % of turn runs. The reference built in tiles, a change
+    that only perturbs round-off, agrees with itself on 95 % (94 % of
+    non-traversable samples, 96 % of clear ones of each class): labels are chaotic
+    at obstacles. The full-resolution heightfield recovers most of the
+    non-traversable class (83 % at 40 Hz, 89 % at 80 Hz) but runs at 14 x and 7 x;
+    80 Hz alone or fewer solver iterations do not help.
 
     Parameters
     ----------

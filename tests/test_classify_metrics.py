@@ -111,3 +111,13 @@ def test_evaluation_table_has_every_dataset(tmp_path):
     assert all(np.isfinite(p[k]).all() and np.isfinite(raw[k]).all() for k in natural["datasets"])
     assert evaluate(models["GEO"], sets, balanced=True, n_boot=50, predictions=p) == res
     assert set(PAPER_TABLE_I) == {"evaluation", "quarry", "sullens", "gravelpit", "eth_asl", "slope", "bars"}
+
+
+def test_no_bootstrap_gives_no_interval():
+    from travlib.classify import bootstrap_ci, score
+
+    y = np.array([True, False, True, False])
+    p = np.array([0.9, 0.2, 0.7, 0.4])
+    assert bootstrap_ci(y, p, [0, 0, 1, 1], "auc", n_boot=0) is None
+    row = score(y, p, [0, 0, 1, 1], n_boot=0)
+    assert row["acc_ci"] is None and row["auc_ci"] is None and row["auc"] == 1.0

@@ -82,8 +82,9 @@ def turn_walls(tmp_path):
 
 FAST_CNN = CNNConfig(optimizer="adam", batch_size=32, max_epochs=3, patience=3,
                      split=SplitConfig(val_by="run"))
-#: The paper's optimiser (Adadelta with Keras' defaults and initialisation), the default.
-PAPER_CNN = CNNConfig(batch_size=32, max_epochs=5, patience=5, split=SplitConfig(val_by="run"))
+#: The paper's optimiser (Adadelta with Keras' defaults and initialisation; Adam is the default).
+PAPER_CNN = CNNConfig(batch_size=32, max_epochs=5, patience=5, optimizer="adadelta",
+                      split=SplitConfig(val_by="run"))
 
 
 def fast_config(kind: str):
@@ -99,8 +100,9 @@ def fast_config(kind: str):
 def test_registry_has_every_kind():
     assert set(MODEL_KINDS) >= {"cnn", "turn-cnn", "hog-rf", "geometric", "baseline"}
     cfg = CNNConfig()
-    assert cfg.optimizer == "adadelta" and cfg.init == "keras" and cfg.offset_invariant
-    assert PAPER_CNN.optimizer == "adadelta"
+    assert cfg.optimizer == "adam" and cfg.init == "keras" and cfg.offset_invariant   # measured best
+    assert PAPER_CNN.optimizer == "adadelta"                                        # the paper's, kept
+    assert CNNConfig(optimizer="adadelta").optimizer == "adadelta"
     with pytest.raises(ModelError, match="unknown model kind"):
         make_model("svm")
 

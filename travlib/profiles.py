@@ -80,7 +80,7 @@ PROFILES: dict[str, Profile] = {
                        cnn_epochs=12, cnn_samples_per_epoch=15_000),
     "paper": Profile("paper", training_terrains=30, evaluation_terrains=10, training_samples=450_000,
                      evaluation_samples=150_000, real_samples=100_000, turn_runs=3_000,
-                     cnn_epochs=60, cnn_samples_per_epoch=15_000, plan_checks=1_000),
+                     cnn_epochs=100, cnn_samples_per_epoch=15_000, plan_checks=1_000),
 }
 
 

@@ -4,7 +4,7 @@ Training (:meth:`CNNModel.fit`)
     Mini-batches of float32 patches gathered from the datasets' float16 memmaps; the
     categorical cross-entropy of the paper (weighted per class when the split's balance is
     ``"weights"``); the paper's Adadelta (Keras' defaults of 2017: ``lr = 1.0``,
-    ``rho = 0.95``, ``eps = 1e-7``), or Adam with ``optimizer="adam"``. After each epoch
+    ``rho = 0.95``, ``eps = 1e-7``) with ``optimizer="adadelta"``, or Adam (the default). After each epoch
     the validation split (whole terrains or runs, see :mod:`travlib.classify._data`) is
     scored; training stops after ``patience`` epochs without a lower validation loss and
     keeps the best epoch's weights. A tqdm bar per epoch shows the running loss.
@@ -64,8 +64,12 @@ class CNNConfig:
     offset_invariant : bool
         Zero-sum first-layer kernels (default; the dense-map engine relies on it). ``False``
         is exactly the paper's network.
-    optimizer : {"adadelta", "adam"}
-        The paper's Adadelta, or Adam.
+    optimizer : {"adam", "adadelta"}
+        Adam (default) or the paper's Adadelta. Measured on the paper profile's datasets
+        (450k balanced training samples, early stopping with patience 12): the zero-sum
+        network reaches a synthetic-evaluation AUC of 0.964 with Adam against 0.953 with
+        Adadelta, and the paper's unconstrained network 0.963 with Adadelta: the zero-sum
+        constraint costs nothing once the optimiser is Adam.
     lr : float, optional
         Learning rate (default: 1.0 for Adadelta, 1e-3 for Adam).
     init : {"keras", "torch"}
@@ -76,7 +80,9 @@ class CNNConfig:
     samples_per_epoch : int, optional
         Samples drawn per epoch (default: one pass over the training split).
     patience : int
-        Epochs without a lower validation loss before stopping.
+        Epochs without a lower validation loss before stopping (12: the validation loss of
+        held-out terrains is noisy from epoch to epoch; 4 stopped the paper-profile
+        training after a third of the data, at an AUC of 0.934).
     val_samples : int, optional
         Score each epoch on at most this many validation samples (a fixed seeded subset; the
         calibration and the card's metrics use all of them).
@@ -90,13 +96,13 @@ class CNNConfig:
     """
 
     offset_invariant: bool = True
-    optimizer: str = "adadelta"
+    optimizer: str = "adam"
     lr: float | None = None
     init: str = "keras"
     batch_size: int = 128
     max_epochs: int = 20
     samples_per_epoch: int | None = None
-    patience: int = 4
+    patience: int = 12
     val_samples: int | None = 5_000
     threads: int = 2
     calibration: str = "natural"

@@ -124,8 +124,11 @@ def bootstrap_ci(y, p, groups, metric, n_boot: int = 1000, level: float = 0.95, 
     Each replicate draws as many groups as there are, with replacement; a sample's weight is
     the number of times its group was drawn. ``metric`` is ``"acc"``, ``"auc"`` or a function
     ``metric(y, p, weights) -> float | None``. Replicates where the metric is undefined (one
-    class only) are skipped. Returns ``[lo, hi]`` or ``None`` (no defined replicate).
+    class only) are skipped. Returns ``[lo, hi]`` or ``None`` (no defined replicate, or
+    ``n_boot < 1``: no interval asked for).
     """
+    if int(n_boot) < 1:
+        return None
     rng = _rng(rng)
     y = np.asarray(y, dtype=bool)
     _, inverse = np.unique(np.asarray(groups), return_inverse=True)

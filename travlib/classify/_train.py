@@ -39,6 +39,10 @@ FEATURE_MODEL_SAMPLES = {"default": {"hog-rf": 40_000, "geometric": 20_000}}
 #: shared cores under load: 2,280 training samples/s with 1 thread, 670 with 2).
 CNN_THREADS = {"smoke": 1}
 
+#: Validation samples scored per epoch by profile (early stopping reads them; the default's 5k
+#: are cheap, the paper profile's larger set makes the noisy validation loss steadier).
+CNN_VAL_SAMPLES = {"paper": 20_000}
+
 
 def training_config(kind: str, profile=None, **changes):
     """The default config of ``kind`` at the scale of ``profile`` (default: the current one).
@@ -64,6 +68,8 @@ def training_config(kind: str, profile=None, **changes):
             cfg = replace(cfg, max_epochs=p.cnn_epochs, samples_per_epoch=p.cnn_samples_per_epoch)
         if p.name in CNN_THREADS:
             cfg = replace(cfg, threads=CNN_THREADS[p.name])
+        if p.name in CNN_VAL_SAMPLES:
+            cfg = replace(cfg, val_samples=CNN_VAL_SAMPLES[p.name])
     cap = FEATURE_MODEL_SAMPLES.get(p.name, {}).get(kind)
     if cap is not None:
         cfg = replace(cfg, max_train_samples=cap)

@@ -1,7 +1,7 @@
 """Training and inference speed of the CNN on 2 cores.
 
 Trains the traversability CNN (``travlib.classify.training_config("cnn")`` of the chosen profile:
-the paper's Adadelta, the balanced view, validation by terrain) on the profile's ``training``
+Adam unless told otherwise, the balanced view, validation by terrain) on the profile's ``training``
 dataset and, after every epoch, scores its AUC on the balanced view of the profile's
 synthetic ``evaluation`` dataset. It reports the wall time from the start of training until
 that AUC is within ``--tolerance`` (0.005) of the target: by default the synthetic-evaluation

@@ -83,7 +83,7 @@ def turn_prob_at(tmap: TraversabilityMap, x_m, y_m, yaw_rad) -> np.ndarray:
     return np.where(inside, tmap.turn_prob_oriented[k, r, c].astype(np.float64), np.nan)
 
 
-def dataset_agreement(tmap: TraversabilityMap, ds, model=None, balanced: bool = True, n_boot: int = 200,
+def dataset_agreement(tmap: TraversabilityMap, ds, model=None, balanced: bool = False, n_boot: int = 200,
                       rng=0):
     """The map against a dataset simulated on the same heightmap.
 
@@ -92,9 +92,9 @@ def dataset_agreement(tmap: TraversabilityMap, ds, model=None, balanced: bool = 
     turnability maps for a ``turnable`` dataset) and ``p_patch`` (the model on the
     dataset's own patch, i.e. at the exact pose); ``scores`` a dict ``{"map": ...,
     "patch": ...}`` of :func:`travlib.classify.score` (ACC, AUC with bootstrap
-    intervals over runs, ECE) on the samples where the map is known. ``balanced``:
-    the dataset's class-balanced view (the prior the shipped models are calibrated
-    for), else every sample.
+    intervals over runs, ECE) on the samples where the map is known. Every sample (the
+    natural class mix: the shipped models are calibrated to the natural mix of their
+    training terrains), or with ``balanced`` the dataset's class-balanced view.
     """
     from ..classify import score
     from ._dense import resolve_model

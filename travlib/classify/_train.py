@@ -113,7 +113,8 @@ def train_model(kind: str, datasets, config=None, *, progress: bool = True, cach
 
 
 #: The models of chapter 4 and Table I: display name -> (kind, config changes).
-SUITE = {"CNN": ("cnn", {}), "CNN (paper net)": ("cnn", {"offset_invariant": False}), "FB": ("hog-rf", {}),
+SUITE = {"CNN": ("cnn", {}), "CNN (paper net)": ("cnn", {"offset_invariant": False, "optimizer": "adadelta"}),
+         "FB": ("hog-rf", {}),
          "GEO": ("geometric", {}), "BL": ("baseline", {})}
 
 

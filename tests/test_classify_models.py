@@ -155,6 +155,28 @@ def test_cnn_training_is_deterministic(walls):
     assert np.array_equal(a.predict_proba(x), b.predict_proba(x))
 
 
+def test_augmentations_are_the_patch_symmetries():
+    from travlib.classify._cnn import augment
+
+    x = np.random.default_rng(1).normal(size=(400, 60, 60)).astype(np.float32)
+    assert augment(x, (), np.random.default_rng(0)) is x
+    for kinds, flip in ((("mirror",), lambda p: p[::-1, :]), (("rot180",), lambda p: p[::-1, ::-1])):
+        y = augment(x, kinds, np.random.default_rng(0))
+        same = np.array([np.array_equal(a, b) for a, b in zip(x, y, strict=True)])
+        flipped = np.array([np.array_equal(flip(a), b) for a, b in zip(x, y, strict=True)])
+        assert np.all(same | flipped) and 0.35 < flipped.mean() < 0.65  # a random half, the rest untouched
+    assert np.array_equal(augment(x, ("mirror", "rot180"), np.random.default_rng(3)),
+                          augment(x, ("mirror", "rot180"), np.random.default_rng(3)))
+    with pytest.raises(ModelError, match="unknown augmentation"):
+        CNNConfig(augment=("shear",))
+    from travlib.classify._base import config_from_dict
+    from travlib.config import to_dict
+
+    cfg = config_from_dict(CNNConfig, json.loads(json.dumps(to_dict(CNNConfig(augment=["mirror"])))))
+    assert cfg.augment == ("mirror",) and TurnCNNConfig().augment == ("mirror", "rot180")
+    assert TurnCNNConfig().split.balance == "weights"
+
+
 def test_offset_invariant_and_paper_network():
     x = np.random.default_rng(0).normal(0, 0.05, (4, 1, 60, 60)).astype(np.float32)
     import torch

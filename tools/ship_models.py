@@ -10,8 +10,9 @@ What it does, for ``cnn`` on the profile's ``training`` dataset, then ``turn-cnn
 1. :func:`travlib.classify.train_model` with :func:`travlib.classify.training_config` of the
    profile (seeded; at the paper profile the CNN draws 15,000 samples per epoch for at most
    60 epochs from the balanced view, with early stopping on the balanced view of the held-out
-   terrains; the turn CNN makes full passes, at most 40 epochs). A model already in the cache
-   (same config, datasets and training procedure) is loaded instead.
+   terrains; the turn CNN makes full passes, at most 40 epochs, over every sample with class
+   weights and the patch's mirror and 180-degree symmetries, see ``TurnCNNConfig``). A model
+   already in the cache (same config, datasets and training procedure) is loaded instead.
 2. Calibration is the config's default, ``"natural"``: a temperature and a bias fitted on every
    sample of the held-out terrains, their classes weighted to the natural class mix of all
    training samples (:mod:`travlib.classify._calibration`), the bias folded into

@@ -53,6 +53,28 @@ from ._net import TraversabilityNet
 
 OPTIMIZERS = ("adadelta", "adam")
 INITS = ("keras", "torch")
+#: Training-time symmetries of a patch (rows: across the robot, columns: along its heading).
+AUGMENTATIONS = ("mirror", "rot180")
+
+
+def augment(patches: np.ndarray, kinds: tuple, rng: np.random.Generator) -> np.ndarray:
+    """``patches`` (n x rows x cols) with each symmetry of ``kinds`` applied to a random half.
+
+    ``"mirror"`` flips the rows (across the heading axis), ``"rot180"`` rows and columns. A
+    new array when anything is applied; ``patches`` itself when ``kinds`` is empty.
+    """
+    if not kinds:
+        return patches
+    out = np.array(patches, copy=True)
+    for kind in kinds:
+        pick = rng.random(len(out)) < 0.5
+        if kind == "mirror":
+            out[pick] = out[pick, ::-1, :]
+        elif kind == "rot180":
+            out[pick] = out[pick, ::-1, ::-1]
+        else:
+            raise ModelError(f"unknown augmentation {kind!r}; choose from {', '.join(AUGMENTATIONS)}")
+    return out
 
 
 @dataclass(frozen=True)
@@ -92,6 +114,16 @@ class CNNConfig:
         How the probabilities are calibrated on the validation split (module docstring).
     split : SplitConfig
         Class balance and validation split.
+    augment : tuple of str
+        Label-preserving symmetries applied at random to each training patch (each with
+        probability 1/2, drawn from the seeded generator): ``"mirror"``, the patch mirrored
+        across the robot's heading axis (the robot is left-right symmetric; for a turn in
+        place the mirror swaps the direction, which the datasets draw by a fair coin, so the
+        label's distribution is unchanged); ``"rot180"``, the patch rotated by 180 degrees
+        (exact for turns in place of a front-back symmetric robot, wrong for driving
+        straight). Default: none (the paper's). Measured at the paper profile: the traversability
+        CNN with ``("mirror",)`` stopped early after 18 epochs at a synthetic-evaluation AUC of
+        0.951, against 0.964 without; the turn CNN gains (:class:`TurnCNNConfig`).
     seed : int
     """
 
@@ -107,6 +139,7 @@ class CNNConfig:
     threads: int = 2
     calibration: str = "natural"
     split: SplitConfig = field(default_factory=SplitConfig)
+    augment: tuple = ()
     seed: int = 0
 
     @staticmethod
@@ -124,6 +157,11 @@ class CNNConfig:
             raise ModelError(f"unknown optimizer {self.optimizer!r}; choose {' or '.join(OPTIMIZERS)}")
         if self.init not in INITS:
             raise ModelError(f"unknown init {self.init!r}; choose {' or '.join(INITS)}")
+        object.__setattr__(self, "augment", tuple(self.augment))
+        unknown = sorted(set(self.augment) - set(AUGMENTATIONS))
+        if unknown:
+            raise ModelError(f"unknown augmentation {', '.join(unknown)}; "
+                             f"choose from {', '.join(AUGMENTATIONS)}")
         for name in ("batch_size", "max_epochs", "patience", "threads"):
             if int(getattr(self, name)) < 1:
                 raise ModelError(f"CNNConfig.{name} must be at least 1, got {getattr(self, name)}")
@@ -274,7 +312,7 @@ class CNNModel(Model):
                            disable=None if progress else True)
                 for a in bar:
                     idx = order[a:a + cfg.batch_size]
-                    x = torch.from_numpy(train.patches(idx))[:, None]
+                    x = torch.from_numpy(augment(train.patches(idx), cfg.augment, rng))[:, None]
                     x = x.contiguous(memory_format=torch.channels_last)
                     w = w_all[idx]
                     loss = (F.cross_entropy(net(x), y_all[idx], reduction="none") * w).sum() / w.sum()
@@ -367,11 +405,23 @@ class CNNModel(Model):
 
 @dataclass(frozen=True)
 class TurnCNNConfig(CNNConfig):
-    """:class:`CNNConfig` with defaults for the small turn-in-place datasets (one sample per run)."""
+    """:class:`CNNConfig` with defaults for the small turn-in-place datasets (one sample per run).
+
+    A turn dataset has one sample per run (2,933 at the paper profile), so the defaults use all
+    of them and their symmetries: class weights instead of the balanced view (which would drop
+    half the samples), and the patch mirrored and rotated by 180 degrees at random
+    (:data:`AUGMENTATIONS`). Measured at the paper profile (synthetic-evaluation / Quarry AUC on
+    the natural mix): balanced view, no augmentation, patience 6 0.634 / 0.534; class weights
+    0.753 / 0.554; class weights and both symmetries 0.777 / 0.578 (a random forest on the patch
+    averaged to 15 x 15 cells: 0.80 / 0.60, so the CNN is not far from what these few samples
+    allow).
+    """
 
     batch_size: int = 32
     max_epochs: int = 40
-    patience: int = 6
+    patience: int = 12
+    split: SplitConfig = field(default_factory=lambda: SplitConfig(balance="weights"))
+    augment: tuple = ("mirror", "rot180")
 
 
 @register_kind

@@ -78,7 +78,8 @@ def log_checks(path, heightmap, results, *, mesh_px: int = 160, max_robot_runs: 
                 label = f"#{int(r.check_id)} p={r.predicted:.2f} {r.outcome}"
                 strip = traj[:, 1:4].astype(np.float32)
                 rec.log(f"{base}/executed",
-                        rr.LineStrips3D([strip], colors=[colour], radii=0.012, labels=[label]), static=True)
+                        rr.LineStrips3D([strip], colors=[colour], radii=0.012, labels=[label],
+                                        show_labels=False), static=True)  # on hover: 240 labels hide the map
             if k < max_robot_runs and len(traj):
                 rec.log(f"{base}/robot", rr.Boxes3D(half_sizes=[half], centers=[[0, 0, 0]],
                                                     colors=[(70, 110, 200, 255)]), static=True)

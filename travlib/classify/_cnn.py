@@ -411,7 +411,7 @@ class TurnCNNConfig(CNNConfig):
     of them and their symmetries: class weights instead of the balanced view (which would drop
     half the samples), and the patch mirrored and rotated by 180 degrees at random
     (:data:`AUGMENTATIONS`). Measured at the paper profile (synthetic-evaluation / Quarry AUC on
-    the natural mix): balanced view, no augmentation, patience 6 0.634 / 0.534; class weights
+    the natural mix): balanced view, no augmentation, patience 6 0.633 / 0.539; class weights
     0.753 / 0.554; class weights and both symmetries 0.777 / 0.578 (a random forest on the patch
     averaged to 15 x 15 cells: 0.80 / 0.60, so the CNN is not far from what these few samples
     allow).

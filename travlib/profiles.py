@@ -76,7 +76,7 @@ PROFILES: dict[str, Profile] = {
                      evaluation_samples=600, real_samples=300, turn_runs=8, workers=1,
                      cnn_epochs=2, cnn_samples_per_epoch=1_024, plan_checks=6),
     "default": Profile("default", training_terrains=30, evaluation_terrains=10, training_samples=150_000,
-                       evaluation_samples=50_000, real_samples=5_000, turn_runs=300,
+                       evaluation_samples=50_000, real_samples=5_000, turn_runs=1_000,
                        cnn_epochs=12, cnn_samples_per_epoch=15_000),
     "paper": Profile("paper", training_terrains=30, evaluation_terrains=10, training_samples=450_000,
                      evaluation_samples=150_000, real_samples=100_000, turn_runs=3_000,

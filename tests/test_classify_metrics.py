@@ -7,12 +7,17 @@ import pytest
 from sklearn.metrics import roc_auc_score
 
 from travlib.classify import (
+    CALIBRATIONS,
     PAPER_TABLE_I,
     bootstrap_ci,
+    calibration_alternatives,
+    check_targets,
+    compare_models,
     evaluate,
     evaluation_table,
     expected_calibration_error,
     fit_temperature,
+    missed_targets,
     reliability_curve,
     score,
     table_i,
@@ -110,7 +115,32 @@ def test_evaluation_table_has_every_dataset(tmp_path):
     natural = evaluate(models["GEO"], sets, n_boot=50, predictions=p, raw_predictions=raw)
     assert all(np.isfinite(p[k]).all() and np.isfinite(raw[k]).all() for k in natural["datasets"])
     assert evaluate(models["GEO"], sets, balanced=True, n_boot=50, predictions=p) == res
+    two = compare_models(table, "GEO", "BL")
+    assert list(two.index) == ["evaluation", "quarry", "single"]
+    assert np.allclose(two["difference"].dropna(), (two["GEO"] - two["BL"]).dropna())
+    assert set(two["intervals"]) <= {"GEO better", "BL better", "overlap"}
+    alts = calibration_alternatives(models)
+    assert {("GEO", m) for m in CALIBRATIONS} == set(alts.index)  # BL is not calibrated: no rows
     assert set(PAPER_TABLE_I) == {"evaluation", "quarry", "sullens", "gravelpit", "eth_asl", "slope", "bars"}
+
+
+def test_missed_targets_give_their_evidence():
+    import pandas as pd
+
+    rows = []
+    for d, aucs in {"evaluation": {"CNN": 0.95, "FB": 0.7, "GEO": 0.96, "BL": 0.5},
+                    "quarry": {"CNN": 0.9, "FB": 0.8, "GEO": 0.7, "BL": 0.5}}.items():
+        for m, a in aucs.items():
+            rows.append({"dataset": d, "view": "balanced", "model": m, "runs": 7, "auc": a,
+                         "auc_lo": a - 0.05, "auc_hi": a + 0.02,
+                         "paper_auc": {"evaluation": 0.97, "quarry": 0.84}[d]})
+    table = pd.DataFrame(rows)
+    missed = missed_targets(check_targets(table), table)
+    assert set(zip(missed["dataset"], missed["target"], strict=True)) == {("evaluation", "CNN >= paper"),
+                                                                        ("evaluation", "CNN > GEO")}
+    geo = missed[missed["target"] == "CNN > GEO"].iloc[0]
+    assert geo["AUC"] == 0.95 and geo["compared with"] == 0.96 and geo["gap"] == pytest.approx(-0.01)
+    assert geo["CNN AUC 95% CI"] == "[0.900, 0.970]" and geo["runs"] == 7 and "stop sites" not in missed
 
 
 def test_no_bootstrap_gives_no_interval():

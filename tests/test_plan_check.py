@@ -114,3 +114,24 @@ def test_edge_outcomes_of_a_failed_path():
     assert e["succeeded"].tolist() == [True, False] and e["kind"].tolist() == ["move", "turn"]
     f = PlanCheck(results, {}).failed_edges()
     assert f["probability"].tolist() == [0.5] and f["outcome"].tolist() == ["turn_failed"]
+
+
+def test_edge_bias_and_verdict_blame_the_edges():
+    # 40 one-move paths predicted 0.9 that all fail, 40 predicted 0.5 that all arrive: the paths are
+    # miscalibrated and so are their single edges, so observed edge rates cannot make it worse
+    move = np.array([[0, 0, 0], [0.18, 0, 0]])
+    rows = []
+    for i, (p, arrived) in enumerate([(0.9, False)] * 40 + [(0.5, True)] * 40):
+        rows.append({"check_id": i, "poses": move, "edge_probabilities": np.array([p]), "arrived": arrived,
+                     "edge_reached": 0, "excluded": False, "outcome": "arrived" if arrived else "stuck",
+                     "predicted": p, "min_edge_probability": p})
+    check = PlanCheck(pd.DataFrame(rows), {})
+    bias = check.edge_bias()
+    assert list(bias.index) == ["move"] and bias.loc["move", "edges"] == 80
+    assert bias.loc["move", "mean_predicted"] == pytest.approx(0.7)
+    assert bias.loc["move", "observed - predicted"] == pytest.approx(0.5 - 0.7)
+    v = check.verdict()
+    assert not v["met"] and v["worst_kind"] == "move" and "Target missed" in v["text"]
+    assert v["scores"]["(a) product of predicted edges"]["bins_judged"] == 2
+    assert v["scores"]["(a) product of predicted edges"]["bins_within"] == 0
+    assert check.calibration("recalibrated")["paths"].sum() == 80

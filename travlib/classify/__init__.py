@@ -20,6 +20,9 @@ Data
 Evaluation
     :func:`evaluate` (ACC, AUC with bootstrap intervals over runs, ECE, per dataset),
     :func:`calibration_table` (ECE and mean P before and after calibration, natural and balanced),
+    :func:`calibration_alternatives` (every calibration method of the models' cards),
+    :func:`check_targets` / :func:`missed_targets` (the issue's targets, and the evidence behind
+    each miss), :func:`compare_models` (two models' AUCs and whether their intervals separate),
     :data:`PAPER_TABLE_I`, :data:`PAPER_TURNABILITY`, :func:`bars_test` (the Bars test in
     simulation), :func:`train_suite` (every model of chapter 4); the metrics of
     :mod:`travlib.classify._metrics` (:func:`score`, :func:`expected_calibration_error`,
@@ -60,10 +63,13 @@ from ._evaluate import (
     PAPER_TABLE_I,
     PAPER_TURNABILITY,
     TABLE_I_DATASETS,
+    calibration_alternatives,
     calibration_table,
     check_targets,
+    compare_models,
     evaluate,
     evaluation_table,
+    missed_targets,
     predict_dataset,
     table_i,
 )
@@ -94,10 +100,12 @@ __all__ = ["BaselineConfig", "BaselineModel", "CALIBRATIONS", "CNNConfig", "CNNM
            "HogForestModel", "MODEL_KINDS", "Model", "ModelError", "PAPER_TABLE_I", "PAPER_TURNABILITY",
            "SHIPPED_FILES", "SUITE", "SplitConfig", "TABLE_I_DATASETS", "TrainingSplit",
            "TraversabilityNet", "TurnCNNConfig", "TurnCNNModel", "bars_test", "bootstrap_ci",
-           "calibration_table", "check_targets", "describe_patches", "evaluate", "evaluation_table",
+           "calibration_alternatives", "calibration_table", "check_targets", "compare_models",
+           "describe_patches", "evaluate", "evaluation_table",
            "expected_calibration_error", "find_bars", "fit_temperature", "fit_temperature_bias",
            "geometric_features",
-           "hog_features", "load_model", "make_model", "make_split", "model_class", "plot_bars_test",
+           "hog_features", "load_model", "make_model", "make_split", "missed_targets", "model_class",
+           "plot_bars_test",
            "plot_patch_gallery", "plot_reliability", "plot_roc", "plot_training_curves", "predict_dataset",
            "reliability_curve", "resolve_dataset", "save_model", "score", "shift_prior", "shipped_model",
            "shipped_model_path", "table_i", "train_model", "train_suite", "training_config"]

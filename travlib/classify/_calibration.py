@@ -47,6 +47,7 @@ from __future__ import annotations
 import numpy as np
 
 from ._base import ModelError
+from ._data import prior_weights
 from ._metrics import (
     accuracy,
     auc,
@@ -75,13 +76,11 @@ def check_calibration(name: str, where: str) -> None:
         raise ModelError(f"unknown {where}.calibration {name!r}; choose one of {', '.join(CALIBRATIONS)}")
 
 
-def _views(split, score_natural: np.ndarray):
-    """``{"natural": (score, y, w), "balanced": (score, y, w)}`` of the validation split."""
-    nat = split.val_natural
-    pos = split.val.locate(nat)
-    return {"natural": (np.asarray(score_natural, dtype=np.float64), nat.labels, nat.weights),
-            "balanced": (np.asarray(score_natural, dtype=np.float64)[pos], split.val.labels,
-                         split.val_balanced_weights())}
+def _views(split) -> dict:
+    """``{"natural": (sel, y, w), "balanced": (sel, y, w)}``: positions in ``split.val_natural`` (the order
+    of the scores), labels and weights (``None``: unit) of the validation split's two views."""
+    return {"natural": (slice(None), split.val_natural.labels, None),
+            "balanced": (split.val_in_natural, split.val.labels, split.val_balanced_weights())}
 
 
 def fit_calibration(method: str, split, score_natural: np.ndarray) -> tuple[float, float]:
@@ -89,24 +88,13 @@ def fit_calibration(method: str, split, score_natural: np.ndarray) -> tuple[floa
     check_calibration(method, "config")
     if method == "none" or len(split.val_natural) == 0:
         return 1.0, 0.0
-    views = _views(split, score_natural)
-    if method == "natural-validation":
-        return fit_temperature_bias(*views["natural"])
-    if method == "natural":
-        s, y, _ = views["natural"]
-        return fit_temperature_bias(s, y, prior_weights(y, split.natural_positive_fraction))
-    s, y, w = views["balanced"]
-    return fit_temperature(s, y, w), 0.0
-
-
-def prior_weights(y: np.ndarray, positive_fraction: float | None) -> np.ndarray:
-    """Per-sample weights giving labels ``y`` the positive fraction ``positive_fraction`` (ones when either
-    is degenerate)."""
-    y = np.asarray(y, dtype=bool)
-    have = y.mean() if len(y) else 0.0
-    if positive_fraction is None or not (0 < have < 1 and 0 < positive_fraction < 1):
-        return np.ones(len(y))
-    return np.where(y, positive_fraction / have, (1 - positive_fraction) / (1 - have))
+    score = np.asarray(score_natural, dtype=np.float64)
+    if method == "balanced-temperature":
+        sel, y, w = _views(split)["balanced"]
+        return fit_temperature(score[sel], y, w), 0.0
+    y = split.val_natural.labels
+    w = prior_weights(y, split.natural_positive_fraction) if method == "natural" else None
+    return fit_temperature_bias(score, y, w)
 
 
 def apply_calibration(temperature: float, bias: float, score: np.ndarray, p_raw: np.ndarray | None = None):
@@ -129,10 +117,7 @@ def calibrate(method: str, split, score: np.ndarray | None, p_raw: np.ndarray | 
     check_calibration(method, "config")
     if p_raw is None:
         p_raw = sigmoid(score)
-    nat = split.val_natural
-    pos = split.val.locate(nat)
-    w_bal = split.val_balanced_weights()
-    views = {"natural": (slice(None), nat.labels, None), "balanced": (pos, split.val.labels, w_bal)}
+    views = _views(split)
 
     def ece(p):
         return {v: None if len(y) == 0 else expected_calibration_error(y, p[sel], weights=w)
@@ -164,11 +149,11 @@ def calibrate(method: str, split, score: np.ndarray | None, p_raw: np.ndarray | 
 def validation_metrics(split, p_natural: np.ndarray) -> dict:
     """``{"val": ..., "val_natural": ...}``: ``n, positive_fraction, acc, auc`` of the calibrated P on the
     validation split's balanced (training-view) and natural samples."""
-    nat = split.val_natural
-    pos = split.val.locate(nat)
+    views = _views(split)
     out = {}
-    for key, (p, y, w) in {"val": (p_natural[pos], split.val.labels, split.val_balanced_weights()),
-                           "val_natural": (p_natural, nat.labels, None)}.items():
+    for key, view in (("val", "balanced"), ("val_natural", "natural")):
+        sel, y, w = views[view]
+        p = p_natural[sel]
         empty = len(y) == 0
         out[key] = {"n": len(y), "positive_fraction": None if empty else float(np.average(y, weights=w)),
                     "acc": None if empty else accuracy(y, p, w), "auc": auc(y, p, w)}

@@ -32,6 +32,7 @@ from __future__ import annotations
 
 import hashlib
 from dataclasses import dataclass
+from functools import cached_property
 from pathlib import Path
 
 import numpy as np
@@ -140,13 +141,19 @@ class PatchSet:
         return out
 
 
+def prior_weights(y: np.ndarray, positive_fraction: float | None) -> np.ndarray:
+    """Per-sample weights giving labels ``y`` the positive fraction ``positive_fraction`` (ones when either
+    is degenerate)."""
+    y = np.asarray(y, dtype=bool)
+    have = y.mean() if len(y) else 0.0
+    if positive_fraction is None or not (0 < have < 1 and 0 < positive_fraction < 1):
+        return np.ones(len(y))
+    return np.where(y, positive_fraction / have, (1 - positive_fraction) / (1 - have))
+
+
 def balancing_weights(labels: np.ndarray) -> np.ndarray:
     """Per-sample weights ``N / (2 N_class)``: both classes weigh the same (ones for a single class)."""
-    labels = np.asarray(labels, dtype=bool)
-    pos = labels.mean() if len(labels) else 0.0
-    if not 0 < pos < 1:
-        return np.ones(len(labels))
-    return np.where(labels, 0.5 / pos, 0.5 / (1 - pos))
+    return prior_weights(labels, 0.5)
 
 
 class TrainingSplit:
@@ -195,6 +202,11 @@ class TrainingSplit:
                 "natural_positive_fraction": self.natural_positive_fraction,
                 "n_val_natural": len(self.val_natural),
                 "val_natural_positive_fraction": self.val_natural.positive_fraction}
+
+    @cached_property
+    def val_in_natural(self) -> np.ndarray:
+        """Positions in ``val_natural`` of ``val``'s samples (:meth:`PatchSet.locate`)."""
+        return self.val.locate(self.val_natural)
 
     def val_balanced_weights(self) -> np.ndarray:
         """Weights of ``val`` that make its classes weigh the same (its own weights unless the training
@@ -256,9 +268,10 @@ def make_split(datasets, config: SplitConfig = SplitConfig()) -> TrainingSplit:
             s.weights = balancing_weights(s.labels)
         parts.append(s)
     held_names = sorted(str(groups[g]) for g in held)
-    natural = parts[1] if config.balance != "view" else _natural_samples(datasets, held_names, val_by)
-    if config.balance != "view":
-        natural = PatchSet(datasets, natural.ds_index, natural.rows)  # unit weights
+    if config.balance == "view":
+        natural = _natural_samples(datasets, held_names, val_by)
+    else:  # the same samples as the validation set, with unit weights
+        natural = PatchSet(datasets, parts[1].ds_index, parts[1].rows)
     return TrainingSplit(datasets, parts[0], parts[1], config, val_by, held_names, natural)
 
 

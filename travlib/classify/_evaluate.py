@@ -51,6 +51,17 @@ def predict_dataset(model: Model, ds, indices=None, batch_size: int = 8192, raw:
     return (before, out) if raw else out
 
 
+def _predict_all(model: Model, ds, idx: np.ndarray, raw: bool = False):
+    """``(P, raw P or None)`` over all of ``ds``'s samples, NaN outside ``idx`` (one pass of the model)."""
+    p = np.full(len(ds), np.nan)
+    if not raw:
+        p[idx] = predict_dataset(model, ds, idx)
+        return p, None
+    r = np.full(len(ds), np.nan)
+    r[idx], p[idx] = predict_dataset(model, ds, idx, raw=True)
+    return p, r
+
+
 def _view(ds, balanced: bool, seed: int) -> np.ndarray:
     return ds.indices(balanced=balanced, seed=seed)
 
@@ -109,12 +120,9 @@ def evaluate(model: Model | None, datasets, *, balanced: bool = False, n_boot: i
         if have is not None and np.isfinite(have[idx]).all():
             p_all = have
         else:
-            p_all = np.full(len(ds), np.nan)
+            p_all, raw_all = _predict_all(m, ds, idx, raw=raw_predictions is not None)
             if raw_predictions is not None:
-                raw_predictions[nm] = np.full(len(ds), np.nan)
-                raw_predictions[nm][idx], p_all[idx] = predict_dataset(m, ds, idx, raw=True)
-            else:
-                p_all[idx] = predict_dataset(m, ds, idx)
+                raw_predictions[nm] = raw_all
             if predictions is not None:
                 predictions[nm] = p_all
         rows[nm] = _score_view(ds, p_all, balanced, n_boot, seed)
@@ -149,12 +157,9 @@ def evaluation_table(models: dict[str, Model], datasets, *, views=("balanced", "
                 continue  # e.g. a traversability model on a turn dataset
             need = (np.arange(len(ds)) if "natural" in views else  # else only the samples of the views
                     np.unique(np.concatenate([_view(ds, v == "balanced", seed) for v in views])))
-            p_all, raw_all = np.full(len(ds), np.nan), np.full(len(ds), np.nan)
+            p_all, raw_all = _predict_all(m, ds, need, raw=raw_predictions is not None)
             if raw_predictions is not None:
-                raw_all[need], p_all[need] = predict_dataset(m, ds, need, raw=True)
                 raw_predictions[(mname, dname)] = raw_all
-            else:
-                p_all[need] = predict_dataset(m, ds, need)
             if predictions is not None:
                 predictions[(mname, dname)] = p_all
             for view in views:
@@ -228,6 +233,65 @@ def check_targets(table, view: str = "balanced", cnn: str = "CNN", fb: str = "FB
     return pd.DataFrame(rows).set_index("dataset")
 
 
+def missed_targets(targets, table, datasets: dict | None = None, view: str = "balanced", cnn: str = "CNN",
+                   fb: str = "FB", geo: str = "GEO", bl: str = "BL"):
+    """One row per target of :func:`check_targets` that is missed, with its evidence (pandas).
+
+    Columns: ``dataset, target, AUC`` (the model that should be ahead), ``compared with`` (the
+    paper's AUC or the other model's), ``gap``, ``CNN AUC 95% CI`` (text), ``runs`` and, when
+    ``datasets`` (``{name: Dataset}``) is given, ``stop sites`` (distinct failures behind the
+    non-traversable samples). ``table`` is :func:`evaluation_table`'s.
+    """
+    import pandas as pd
+
+    t = table[table["view"] == view].set_index(["dataset", "model"])
+    # target column -> (model ahead, model behind; None: the paper's CNN AUC)
+    pairs = {"CNN >= paper": (cnn, None), "CNN > FB": (cnn, fb), "FB > BL": (fb, bl), "CNN > GEO": (cnn, geo)}
+    rows = []
+    for dname, row in targets.iterrows():
+        c = t.loc[(dname, cnn)]
+        for col, (ahead, behind) in pairs.items():
+            if _missing(row[col]) or bool(row[col]):
+                continue
+            a = t.loc[(dname, ahead), "auc"]
+            b = row["paper CNN AUC"] if behind is None else t.loc[(dname, behind), "auc"]
+            out = {"dataset": dname, "target": col, "AUC": a, "compared with": b, "gap": a - b,
+                   "CNN AUC 95% CI": f"[{c['auc_lo']:.3f}, {c['auc_hi']:.3f}]", "runs": int(c["runs"])}
+            if datasets is not None and dname in datasets:
+                out["stop sites"] = len(datasets[dname].stop_site_table())
+            rows.append(out)
+    return pd.DataFrame(rows)
+
+
+def compare_models(table, a: str, b: str, view: str = "balanced"):
+    """AUC of models ``a`` and ``b`` per dataset (pandas): both AUCs, ``difference`` (a - b) and
+    ``intervals``: ``"<a> better"`` or ``"<b> better"`` when their 95 % intervals are disjoint, else
+    ``"overlap"``."""
+    import pandas as pd
+
+    t = table[table["view"] == view].set_index(["dataset", "model"])
+    ta, tb = t.xs(a, level="model"), t.xs(b, level="model")
+    out = pd.DataFrame({a: ta["auc"], b: tb["auc"]})
+    out["difference"] = out[a] - out[b]
+    out["intervals"] = np.where(ta["auc_hi"] < tb["auc_lo"], f"{b} better",
+                                np.where(tb["auc_hi"] < ta["auc_lo"], f"{a} better", "overlap"))
+    return out
+
+
+def calibration_alternatives(models: dict):
+    """Every calibration method fitted for each model (pandas, indexed by (model, method)): ``T``, ``b``
+    and the validation ECE after it on the natural and the balanced view, from the models' cards."""
+    import pandas as pd
+
+    rows = {}
+    for name, m in models.items():
+        for method, alt in ((m.card.get("calibration") or {}).get("alternatives") or {}).items():
+            rows[(name, method)] = {"T": alt["temperature"], "b": alt["bias"],
+                                    "val ECE natural": alt["ece_after"]["natural"],
+                                    "val ECE balanced": alt["ece_after"]["balanced"]}
+    return pd.DataFrame(rows).T
+
+
 def calibration_table(model, datasets, views=("natural", "balanced"), seed: int = 0, name: str | None = None,
                       predictions: dict | None = None, raw_predictions: dict | None = None):
     """Calibration of ``model`` per dataset and view (pandas), before and after its calibration.
@@ -257,8 +321,7 @@ def calibration_table(model, datasets, views=("natural", "balanced"), seed: int 
                 and np.isfinite(raw_predictions[key][need]).all()):
             before, after = raw_predictions[key], predictions[key]
         else:
-            before, after = np.full(len(ds), np.nan), np.full(len(ds), np.nan)
-            before[need], after[need] = predict_dataset(model, ds, need, raw=True)
+            after, before = _predict_all(model, ds, need, raw=True)
         for view, idx in per_view.items():
             if len(idx) == 0:
                 continue

@@ -220,7 +220,7 @@ def fit_temperature_bias(margin: np.ndarray, y: np.ndarray, weights: np.ndarray 
         z = a * m + b
         # cross-entropy against the targets: t softplus(-z) + (1 - t) softplus(z); d/dz = sigmoid(z) - t
         value = np.sum(w * (target * np.logaddexp(0.0, -z) + (1.0 - target) * np.logaddexp(0.0, z)))
-        g = w * (np.exp(-np.logaddexp(0.0, -z)) - target)
+        g = w * (sigmoid(z) - target)
         return float(value), np.array([np.sum(g * m), np.sum(g)])
 
     lo, hi = sorted((1.0 / bounds[1], 1.0 / bounds[0]))

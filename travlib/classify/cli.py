@@ -115,6 +115,8 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
 
 def register(subparsers) -> None:
     """Add the ``train`` and ``evaluate`` commands."""
+    from ._calibration import CALIBRATIONS
+
     kinds = ["cnn", "turn-cnn", "hog-rf", "geometric", "baseline"]
     p = subparsers.add_parser("train", help="train a traversability (or turnability) classifier",
                               description="Train a classifier of the given kind on one or more datasets "
@@ -131,7 +133,7 @@ def register(subparsers) -> None:
                    help="class balance: the balanced view (default), class weights, or none")
     p.add_argument("--val-by", choices=["terrain", "run"], default=None,
                    help="hold out whole terrains (default) or runs for validation")
-    p.add_argument("--calibration", choices=["natural", "natural-validation", "balanced-temperature", "none"],
+    p.add_argument("--calibration", choices=list(CALIBRATIONS),
                    default=None, help="calibration on the validation split: temperature and bias for the "
                    "training data's natural class mix (default) or the validation split's own, temperature "
                    "on its balanced view, or none")

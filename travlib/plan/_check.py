@@ -343,9 +343,12 @@ class PlanCheck:
         return self.results[~self.results["excluded"]]
 
     def calibration(self, predictor: str = "predicted", **kw) -> pd.DataFrame:
-        """:func:`calibration_table` of ``predictor`` (a column, e.g. ``min_edge_probability``)."""
+        """:func:`calibration_table` of ``predictor``: a column (e.g. ``min_edge_probability``), or
+        ``"recalibrated"`` (:meth:`recalibrated_predictions`)."""
         v = self.valid
-        return calibration_table(v[predictor], v["arrived"], **kw)
+        p = (self.recalibrated_predictions().reindex(v["check_id"]).to_numpy() if predictor == "recalibrated"
+             else v[predictor])
+        return calibration_table(p, v["arrived"], **kw)
 
     def edge_outcomes(self) -> pd.DataFrame:
         """Every attempted edge: ``check_id, edge, kind ("move"/"turn"), probability, succeeded``.
@@ -387,6 +390,56 @@ class PlanCheck:
             p = [rate.get("turn" if t else "move", np.ones(bins))[i] for t, i in zip(turn, b, strict=True)]
             out[r.check_id] = float(np.prod(p))
         return pd.Series(out, name="recalibrated")
+
+    def edge_bias(self) -> pd.DataFrame:
+        """Per kind of edge (index ``"move"``, ``"turn"``): ``edges`` attempted, their ``mean_predicted``
+        probability, the ``observed`` success rate and ``observed - predicted``."""
+        out = self.edge_outcomes().groupby("kind").agg(edges=("probability", "size"),
+                                                       mean_predicted=("probability", "mean"),
+                                                       observed=("succeeded", "mean"))
+        out["observed - predicted"] = out["observed"] - out["mean_predicted"]
+        return out
+
+    def verdict(self, **calibration_kw) -> dict:
+        """Whether the paths are calibrated and, if not, what is at fault (chapter 7's reading).
+
+        ``scores``: :func:`calibration_summary` of three ways to score a path, the product of the
+        predicted edge probabilities (the planner's), the product of the edges' observed rates
+        (:meth:`recalibrated_predictions`) and the least probable edge alone; ``met``: every judged
+        bin of the first within the tolerance; ``classifiers_at_fault``: observed edge rates put a
+        larger share of bins within it (then the edges' probabilities are wrong, not their
+        independence); ``worst_kind``: the kind of edge of :meth:`edge_bias` furthest off;
+        ``text``: the verdict in words. ``calibration_kw`` go to :func:`calibration_table`.
+        """
+        ways = {"(a) product of predicted edges": "predicted",
+                "(c) product of observed edge rates": "recalibrated",
+                "(d) least probable edge": "min_edge_probability"}
+        scores = {name: calibration_summary(self.calibration(col, **calibration_kw))
+                  for name, col in ways.items()}
+        a, c = scores["(a) product of predicted edges"], scores["(c) product of observed edge rates"]
+        met = a["bins_judged"] > 0 and a["bins_within"] == a["bins_judged"]
+        bias = self.edge_bias()
+        worst = str(bias["observed - predicted"].abs().idxmax()) if len(bias) else None
+        at_fault = c["bins_within"] / max(c["bins_judged"], 1) > a["bins_within"] / max(a["bins_judged"], 1)
+        if met:
+            text = f"Target met: all {a['bins_judged']} judged bins within the tolerance."
+        else:
+            off = a["bins_judged"] - a["bins_within"]
+            text = (f"Target missed: {off} of {a['bins_judged']} judged bins off by more than the tolerance "
+                    f"(largest gap {a['largest_gap']:.2f}). ")
+            if at_fault:
+                text += (f"With observed edge rates {c['bins_within']} of {c['bins_judged']} bins are "
+                         f"within it (against {a['bins_within']} of {a['bins_judged']}): the classifiers' "
+                         "edge probabilities are the main fault")
+            else:
+                text += ("Observed edge rates do not fix it: the Markov product itself (correlated edges) "
+                         "is at fault")
+            if worst is not None:
+                text += (f"; the most biased edges are the {worst}s (observed - predicted "
+                         f"{bias.loc[worst, 'observed - predicted']:+.3f} over {bias.loc[worst, 'edges']} "
+                         "attempts).")
+        return {"scores": scores, "met": met, "classifiers_at_fault": bool(at_fault), "worst_kind": worst,
+                "text": text}
 
     def failed_edges(self) -> pd.DataFrame:
         """The edge each failed path failed on: ``check_id, edge, kind, probability, outcome``."""

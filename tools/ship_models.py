@@ -9,10 +9,11 @@ What it does, for ``cnn`` on the profile's ``training`` dataset, then ``turn-cnn
 
 1. :func:`travlib.classify.train_model` with :func:`travlib.classify.training_config` of the
    profile (seeded; at the paper profile the CNN draws 15,000 samples per epoch for at most
-   60 epochs from the balanced view, with early stopping on the balanced view of the held-out
-   terrains; the turn CNN makes full passes, at most 40 epochs, over every sample with class
-   weights and the patch's mirror and 180-degree symmetries, see ``TurnCNNConfig``). A model
-   already in the cache (same config, datasets and training procedure) is loaded instead.
+   100 epochs (the profile's ``cnn_epochs``) from the balanced view, with early stopping on the
+   balanced view of the held-out terrains; the turn CNN makes full passes, at most 40 epochs,
+   over every sample with class weights and the patch's mirror and 180-degree symmetries, see
+   ``TurnCNNConfig``). A model already in the cache (same config, datasets and training
+   procedure) is loaded instead.
 2. Calibration is the config's default, ``"natural"``: a temperature and a bias fitted on every
    sample of the held-out terrains, their classes weighted to the natural class mix of all
    training samples (:mod:`travlib.classify._calibration`), the bias folded into
@@ -28,16 +29,11 @@ What it does, for ``cnn`` on the profile's ``training`` dataset, then ``turn-cnn
 4. Writes each model and a readable copy of its card (``*.card.json``) and prints one JSON
    line per model.
 
-Time at the paper profile with the datasets cached (an estimate from default-profile runs on one
-core of a busy machine, not a measurement at the paper profile): at most about 12 minutes on 2
-cores, most of it the CNN's training (at most 900,000 samples at about 2,300 per second, i.e. at
-most 6.5 minutes, less with early stopping), then 3 to 4 minutes of inference (per-epoch
-validation on 5,000 samples, up to 300,000 in all; the natural validation split, about 80,000;
-one pass over the natural evaluation set, about 175,000, serves both views and the calibration
-table) and under a minute for the turn CNN. Simulating the paper-profile datasets when they are
-not cached takes hours. A model trained on other data
-(``--training DIR`` ...) or at a smaller profile must be marked ``--provisional "why"``: its
-card then says so.
+Time at the paper profile with the datasets cached, measured on 2 cores: 5 min 40 s for both
+models (the CNN stopped early after 28 epochs, 163 s of training; the rest is inference for the
+validation, the evaluation and the calibration table). Simulating the paper-profile datasets
+when they are not cached takes hours. A model trained on other data (``--training DIR`` ...)
+or at a smaller profile must be marked ``--provisional "why"``: its card then says so.
 """
 
 from __future__ import annotations

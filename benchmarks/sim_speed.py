@@ -131,10 +131,34 @@ def _run_one(task: tuple) -> dict:
         known = ~np.isnan(progress)
         out["labels"] = labels[known].tolist()
         out["progress_m"] = np.round(progress[known], 4).tolist()
+        if setting == "reference":     # the states the one-second windows restart from
+            out["states"] = np.round(result.poses.to_numpy()[known], 7).tolist()
     else:
         out["turned_deg"] = round(math.degrees(turned_angle_rad(result.poses, turn_window_s(config))), 2)
         out["labels"] = [is_turnable(result)]
     return out
+
+
+def _window_one(task: tuple) -> dict:
+    """One-second windows restarted from recorded reference states under one setting."""
+    setting, physics_dict, terrain_index, run_index, samples, states, config_dict = task
+    config = RunConfig.from_dict({**config_dict, "physics": physics_dict,
+                                  "max_duration_s": LABELS.horizon_s})
+    cpu0 = time.process_time()
+    progress, labels, sim_s = [], [], 0.0
+    for row in states:
+        result = simulate_run(_TERRAINS[terrain_index], None, config, state=row)
+        sim_s += result.sim_time_s
+        if result.excluded:
+            progress.append(None)
+            labels.append(None)
+            continue
+        p, lab = traversability_labels(result.poses, LABELS, failed=result.end_reason in FAILURE_REASONS)
+        known = bool(len(p)) and not np.isnan(p[0])
+        progress.append(round(float(p[0]), 4) if known else None)
+        labels.append(bool(lab[0]) if known else None)
+    return {"setting": setting, "run": run_index, "samples": samples, "labels": labels,
+            "progress_m": progress, "sim_time_s": sim_s, "cpu_time_s": time.process_time() - cpu0}
 
 
 def parse_candidate(text: str) -> PhysicsConfig:
@@ -192,30 +216,19 @@ def _summarise_straight(runs: list[dict], ref: list[dict], clear_margin_m: float
     sim = sum(r["sim_time_s"] for r in runs)
     cpu = sum(r["cpu_time_s"] for r in runs)
     wall = sum(r["wall_time_s"] for r in runs)
-    same = compared = both_valid = same_end = 0
-    # (reference label, clear) -> [same, compared]
-    per = {(c, k): [0, 0] for c in (True, False) for k in (True, False)}
+    both_valid = same_end = 0
+    triples = []
     for a, b in zip(ref, runs, strict=True):
         same_end += a["end_reason"] == b["end_reason"]
         if a["excluded"] or b["excluded"]:
             continue
         both_valid += 1
         n = min(len(a["labels"]), len(b["labels"]))
-        for x, y, p in zip(a["labels"][:n], b["labels"][:n], a["progress_m"][:n], strict=True):
-            key = (x, abs(p - LABELS.threshold_m) > clear_margin_m)
-            same += x == y
-            per[key][0] += x == y
-            per[key][1] += 1
-        compared += n
+        triples += zip(a["labels"][:n], b["labels"][:n], a["progress_m"][:n], strict=True)
     all_labels = [x for r in runs for x in r["labels"]]
     ends: dict[str, int] = {}
     for r in runs:
         ends[r["end_reason"]] = ends.get(r["end_reason"], 0) + 1
-
-    def agree(cls: bool, clear: bool | None = None) -> tuple[float | None, int]:
-        keys = [(cls, k) for k in (True, False) if clear is None or k == clear]
-        s, n = sum(per[k][0] for k in keys), sum(per[k][1] for k in keys)
-        return _ratio(s, n), n
 
     summary = {
         "runs": len(runs), "sim_time_s": round(sim, 2), "cpu_time_s": round(cpu, 2),
@@ -226,16 +239,58 @@ def _summarise_straight(runs: list[dict], ref: list[dict], clear_margin_m: float
         "traversable_fraction": round(float(np.mean(all_labels)), 4) if all_labels else None,
         "end_reasons": dict(sorted(ends.items())),
         "excluded_runs": sum(r["excluded"] for r in runs),
-        "runs_valid_in_both": both_valid, "compared_samples": compared,
-        "label_agreement": round(same / compared, 4) if compared else None,
+        "runs_valid_in_both": both_valid,
         "end_reason_agreement": round(same_end / len(runs), 4) if runs else None,
+        **agreement(triples, clear_margin_m),
     }
+    return summary
+
+
+def agreement(triples, clear_margin_m: float, prefix: str = "") -> dict:
+    """Label agreement from ``(reference label, label, reference progress [m])`` triples:
+    overall (``label_agreement`` on ``compared_samples``) and per reference class, on
+    clear samples (reference progress farther than ``clear_margin_m`` from d) and
+    marginal ones; every key starts with ``prefix``."""
+    per = {(c, k): [0, 0] for c in (True, False) for k in (True, False)}   # (class, clear) -> [same, n]
+    for x, y, p in triples:
+        cell = per[(x, abs(p - LABELS.threshold_m) > clear_margin_m)]
+        cell[0] += x == y
+        cell[1] += 1
+    same, n = sum(v[0] for v in per.values()), sum(v[1] for v in per.values())
+    out = {f"{prefix}compared_samples": n, f"{prefix}label_agreement": _ratio(same, n)}
     for cls, label in ((True, "traversable"), (False, "non_traversable")):
         for clear, part in ((None, ""), (True, "_clear"), (False, "_marginal")):
-            value, n = agree(cls, clear)
-            summary[f"agreement_on_ref_{label}{part}"] = value
-            summary[f"ref_{label}{part}_samples"] = n
-    return summary
+            cells = [per[(cls, k)] for k in (True, False) if clear is None or k == clear]
+            n_cls = sum(c[1] for c in cells)
+            out[f"{prefix}agreement_on_ref_{label}{part}"] = _ratio(sum(c[0] for c in cells), n_cls)
+            out[f"{prefix}ref_{label}{part}_samples"] = n_cls
+    return out
+
+
+def summarise_windows(windows: dict[str, list[dict]], ref_runs: list[dict],
+                      clear_margin_m: float = 0.03) -> dict:
+    """Agreement of each setting's one-second windows (restarted from the reference's
+    recorded states) with the reference's labels of those states; keys ``window_*``."""
+    out = {}
+    for name, parts in windows.items():
+        triples, diffs, labels = [], [], []
+        for w in parts:
+            ref = ref_runs[w["run"]]
+            for i, y, p in zip(w["samples"], w["labels"], w["progress_m"], strict=True):
+                if y is None:
+                    continue
+                triples.append((ref["labels"][i], y, ref["progress_m"][i]))
+                diffs.append(abs(p - ref["progress_m"][i]))
+                labels.append(y)
+        sim = sum(w["sim_time_s"] for w in parts)
+        cpu = sum(w["cpu_time_s"] for w in parts)
+        out[name] = {
+            "window_states": sum(len(w["samples"]) for w in parts),
+            "window_traversable_fraction": round(float(np.mean(labels)), 4) if labels else None,
+            "window_progress_median_abs_diff_m": round(float(np.median(diffs)), 4) if diffs else None,
+            "window_x_realtime_per_core_cpu": round(sim / cpu, 2) if cpu else None,
+            **agreement(triples, clear_margin_m, prefix="window_")}
+    return out
 
 
 #: The fidelity and speed targets (issue "datasets that teach"), checked by :func:`targets`.
@@ -248,6 +303,17 @@ def targets(summary: dict, setting: str = "production") -> dict:
     s = summary[setting]
     return {k: {"target": v, "measured": s.get(k), "holds": s.get(k) is not None and s[k] >= v}
             for k, v in TARGETS.items()}
+
+
+def window_targets(summary: dict, setting: str = "production") -> dict:
+    """The fidelity thresholds of :data:`TARGETS` applied to the one-second windows
+    (``window_*`` figures); the speed target is the runs' (a window is too short to time)."""
+    s = summary[setting]
+    out = {}
+    for k, v in TARGETS.items():
+        key = k if k.startswith("x_realtime") else f"window_{k}"
+        out[key] = {"target": v, "measured": s.get(key), "holds": s.get(key) is not None and s[key] >= v}
+    return out
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -273,6 +339,10 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--reuse-reference", metavar="JSON",
                         help="take the reference runs that an earlier --json output has (same terrain, "
                              "start pose and mode) instead of simulating them again")
+    parser.add_argument("--window-every", type=int, default=10, metavar="N",
+                        help="restart every other setting from every N-th labelled state of the "
+                             "reference's straight runs for one second (T) and compare labels "
+                             "(default 10; 0: no windows)")
     parser.add_argument("--json", metavar="PATH", help="also write the figures (and per-run results) as JSON")
     args = parser.parse_args(argv)
 
@@ -305,6 +375,9 @@ def main(argv: list[str] | None = None) -> int:
                 or old["args"]["max_duration"] != args.max_duration):
             parser.error(f"{args.reuse_reference} was made with another reference or max duration")
         reused = {(r["terrain"], tuple(r["pose"]), r["mode"]): r for r in old["runs"]["reference"]}
+        if args.window_every and any(r["mode"] == "straight" and "states" not in r for r in reused.values()):
+            parser.error(f"{args.reuse_reference} has no reference states for the windows "
+                         "(made by an older version): run without --reuse-reference or with --window-every 0")
 
     def key(k: int, pose: tuple, mode: str) -> tuple:
         return terrains[k].name, tuple(pose), mode
@@ -317,11 +390,27 @@ def main(argv: list[str] | None = None) -> int:
     with ProcessPoolExecutor(max_workers=args.workers, mp_context=multiprocessing.get_context("spawn"),
                              initializer=_init_worker, initargs=(args.terrains,)) as pool:
         done = list(pool.map(_run_one, tasks, chunksize=1))
+        fresh = {(r["setting"], r["terrain"], tuple(r["pose"]), r["mode"]): r for r in done}
+        results = {name: [fresh.get((name,) + key(k, pose, mode)) or reused[key(k, pose, mode)]
+                          for k, pose, mode in jobs] for name in settings}
+        straight_ref = [r for r in results["reference"] if r["mode"] == "straight"]
+        window_tasks = []
+        if args.window_every:
+            for i, ((k, _, _), ref) in enumerate(zip(jobs, straight_ref, strict=False)):
+                picked = list(range(0, len(ref["labels"]), args.window_every))
+                if ref["excluded"] or not picked:
+                    continue
+                states = [ref["states"][j] for j in picked]
+                window_tasks += [(name, phys.to_dict(), k, i, picked, states, config_dict)
+                                 for name, phys in settings.items() if name != "reference"]
+        windows: dict[str, list[dict]] = {name: [] for name in settings if name != "reference"}
+        for w in pool.map(_window_one, window_tasks, chunksize=1):
+            windows[w["setting"]].append(w)
     elapsed = time.perf_counter() - t0
-    fresh = {(r["setting"], r["terrain"], tuple(r["pose"]), r["mode"]): r for r in done}
-    results = {name: [fresh.get((name,) + key(k, pose, mode)) or reused[key(k, pose, mode)]
-                      for k, pose, mode in jobs] for name in settings}
     summary = summarise(results, clear_margin_m=args.clear_margin)
+    if window_tasks:
+        for name, figures in summarise_windows(windows, straight_ref, args.clear_margin).items():
+            summary[name].update(figures)
 
     print(f"{args.runs} straight runs (seed {args.seed}, max {args.max_duration:g} s) and "
           f"{n_turn} turn runs on {len(terrains)} terrains ({args.terrains}); {args.workers} workers, "
@@ -350,16 +439,35 @@ def main(argv: list[str] | None = None) -> int:
                  ("  turnable fraction", lambda n: summary[n]["turnable_fraction"]),
                  ("  turnable agreement", lambda n: summary[n]["turnable_agreement"]),
                  ("  |angle diff| [deg]", lambda n: summary[n]["turn_angle_mean_abs_diff_deg"])]
+    if window_tasks:
+        def window_cell(n: str, key: str) -> str:
+            return "(the reference)" if n == "reference" else str(summary[n][key])
+        rows += [("1 s windows from ref", lambda n: "" if n == "reference" else (
+                     f"{summary[n]['window_compared_samples']} of {summary[n]['window_states']} states")),
+                 ("  x RT/core (cpu)", lambda n: window_cell(n, "window_x_realtime_per_core_cpu")),
+                 ("  traversable frac.", lambda n: window_cell(n, "window_traversable_fraction")),
+                 ("  median |dprogress|", lambda n: window_cell(n, "window_progress_median_abs_diff_m")),
+                 ("  label agreement", lambda n: window_cell(n, "window_label_agreement")),
+                 *[(f"  ref {c[:8]}{p.replace('_', ' ')}", lambda n, c=c, p=p: "" if n == "reference" else (
+                     f'{summary[n][f"window_agreement_on_ref_{c}{p}"]} of '
+                     f'{summary[n][f"window_ref_{c}{p}_samples"]}'))
+                   for c in ("traversable", "non_traversable") for p in ("", "_clear", "_marginal")]]
     width = max(28, *(len(str(fn(n))) + 2 for _, fn in rows for n in settings))
     for label, fn in rows:
         print(f"{label:<22}" + "".join(f"{str(fn(n)):<{width}}" for n in settings))
     checks = targets(summary)
     print("\ntargets (production): " + ", ".join(
         f"{k} {v['measured']} {'>=' if v['holds'] else '<'} {v['target']}" for k, v in checks.items()))
+    window_checks = window_targets(summary) if window_tasks else {}
+    if window_checks:
+        print("the same thresholds on the one-second windows (production): " + ", ".join(
+            f"{k} {v['measured']} {'>=' if v['holds'] else '<'} {v['target']}"
+            for k, v in window_checks.items()))
     if args.json:
         with open(args.json, "w") as f:
             json.dump({"args": vars(args), "settings": {n: s.to_dict() for n, s in settings.items()},
-                       "summary": summary, "targets": checks, "runs": results}, f, indent=1)
+                       "summary": summary, "targets": checks, "window_targets": window_checks,
+                       "runs": results, "windows": windows}, f, indent=1)
     return 0
 
 

@@ -200,6 +200,28 @@ def test_same_inputs_give_identical_poses_whatever_ran_before():
     pd.testing.assert_frame_equal(first, fresh, check_exact=True)
 
 
+def test_a_run_restarted_from_a_recorded_state_carries_on():
+    """A sample of a run is a state to start from: the next second from it (same physics) gives
+    that sample's label, against the wall and driving up to it, and the arguments are checked."""
+    run = simulate_run(WALL, (1.5, 1.2, 0.0), PROD)
+    progress = forward_progress_m(run.poses, 1.0)
+    window = dataclasses.replace(PROD, max_duration_s=1.0)
+    for t_s in (2.0, 15.0):                                   # moving; pushing against the wall
+        row = run.poses[np.isclose(run.poses["t_s"], t_s)].iloc[0]
+        again = simulate_run(WALL, None, window, state=row.to_numpy())
+        assert again.end_reason == "timeout" and len(again.poses) == 21
+        assert abs(again.poses["x_m"].iloc[0] - row["x_m"]) < 1e-9 and again.poses["t_s"].iloc[0] == 0.0
+        p0 = forward_progress_m(again.poses, 1.0)[0]
+        i = int(round(t_s * 20))
+        assert abs(p0 - progress[i]) < 0.01 and (p0 > 0.12) == (progress[i] > 0.12)
+    with pytest.raises(TravlibError, match="either"):
+        simulate_run(WALL, (1.5, 1.2, 0.0), window, state=row.to_numpy())
+    with pytest.raises(TravlibError, match="either"):
+        simulate_run(WALL, None, window)
+    with pytest.raises(TravlibError, match="pose columns"):
+        simulate_run(WALL, None, window, state=row.to_numpy()[:7])
+
+
 def test_run_arguments_are_checked():
     with pytest.raises(TravlibError, match="mode"):
         simulate_run(FLAT, (1.5, 1.2, 0.0), PROD, mode="reverse")

@@ -441,14 +441,16 @@ class _Region:
 
 
 def simulate_run(heightmap: Heightmap, start_pose, config: RunConfig | None = None,
-                 mode: str = "straight", sim: Simulator | None = None, controller=None) -> RunResult:
+                 mode: str = "straight", sim: Simulator | None = None, controller=None,
+                 state=None) -> RunResult:
     """Simulate one run of the robot from ``start_pose`` on ``heightmap``.
 
     Parameters
     ----------
     heightmap : Heightmap
-    start_pose : StartPose or (x_m, y_m, yaw_rad)
+    start_pose : StartPose or (x_m, y_m, yaw_rad) or None
         The robot's centre and heading; its footprint must lie on known terrain.
+        ``None`` when ``state`` is given.
     config : RunConfig, optional
         Defaults to ``RunConfig()`` (production physics, the paper's 20 s protocol).
     mode : {"straight", "turn_ccw", "turn_cw", "follow"}
@@ -459,6 +461,14 @@ def simulate_run(heightmap: Heightmap, start_pose, config: RunConfig | None = No
     controller : callable, optional
         With ``mode="follow"``: ``controller(pose_row) -> (left_mps, right_mps)`` or ``None``
         (end the run), called at every pose sample with the row of :data:`POSE_COLUMNS`.
+    state : sequence of float, optional
+        A row of :data:`POSE_COLUMNS` (``t_s`` ignored), for example a sample of an
+        earlier run: the robot starts in that state (pose and base velocities, each
+        wheel turning at the rate of the base's forward speed, or for a turn of its
+        yaw rate) instead of resting at ``start_pose``: no spawning, no settling, and
+        ``t_s = 0`` is that state. What the robot does in the next second from a
+        recorded state is that state's label under other physics
+        (``benchmarks/sim_speed.py`` compares settings this way).
 
     Returns
     -------
@@ -468,8 +478,9 @@ def simulate_run(heightmap: Heightmap, start_pose, config: RunConfig | None = No
     Raises
     ------
     TravlibError
-        Unknown mode, a controller missing or given without ``mode="follow"``, or a start
-        pose whose footprint is not on known terrain.
+        Unknown mode, a controller missing or given without ``mode="follow"``, a start
+        pose whose footprint is not on known terrain, both or neither of ``start_pose``
+        and ``state``, or a ``state`` that is not a finite row of :data:`POSE_COLUMNS`.
     """
     wall0, cpu0 = time.perf_counter(), time.process_time()
     config = config or RunConfig()
@@ -477,7 +488,16 @@ def simulate_run(heightmap: Heightmap, start_pose, config: RunConfig | None = No
         raise TravlibError(f"unknown run mode {mode!r}; known: {', '.join(MODES)}")
     if (mode == "follow") != (controller is not None):
         raise TravlibError("mode='follow' needs a controller, and a controller needs mode='follow'")
-    start = StartPose.of(start_pose)
+    if (start_pose is None) == (state is None):
+        raise TravlibError("give either a start pose or a state to start from")
+    if state is not None:
+        state = np.asarray(state, dtype=np.float64)
+        if state.shape != (len(POSE_COLUMNS),) or not np.all(np.isfinite(state)):
+            raise TravlibError(f"a state is a finite row of the {len(POSE_COLUMNS)} pose columns "
+                               f"{', '.join(POSE_COLUMNS)}; got shape {state.shape}")
+        start = StartPose(float(state[1]), float(state[2]), float(state[6]))
+    else:
+        start = StartPose.of(start_pose)
     spec, physics = config.robot_spec, config.physics
     sim = sim or get_simulator()
 
@@ -494,18 +514,21 @@ def simulate_run(heightmap: Heightmap, start_pose, config: RunConfig | None = No
     terrain.cover(start.x_m, start.y_m, reach)
     coarse = grid.height_at(fx, fy)                     # the surface pybullet has (maybe downsampled)
     z0 = float(max(under.max(), np.nanmax(coarse) if np.isfinite(coarse).any() else -np.inf))
-    robot = sim.add_robot(spec, (start.x_m, start.y_m, z0 + spec.base_height_m + SPAWN_CLEARANCE_M),
-                          start.yaw_rad, physics.wheel_shape)
     c = sim.client
     steps = config.steps_per_sample
-
-    sim.drive(robot, 0.0, 0.0)
-    settle_steps = int(round(config.settle_time_s / physics.timestep_s))
-    for done in range(0, settle_steps, steps):                  # a robot may slide while it settles
-        sim.step(min(steps, settle_steps - done))
-        pos = c.getBasePositionAndOrientation(robot.body)[0]
-        if np.all(np.isfinite(pos)):
-            terrain.cover(pos[0], pos[1], reach)
+    if state is not None:
+        robot = sim.add_robot(spec, state[1:4], start.yaw_rad, physics.wheel_shape)
+        sim.set_state(robot, state[1:4], state[4:7], state[7:10], state[10:13])
+    else:
+        robot = sim.add_robot(spec, (start.x_m, start.y_m, z0 + spec.base_height_m + SPAWN_CLEARANCE_M),
+                              start.yaw_rad, physics.wheel_shape)
+        sim.drive(robot, 0.0, 0.0)
+        settle_steps = int(round(config.settle_time_s / physics.timestep_s))
+        for done in range(0, settle_steps, steps):              # a robot may slide while it settles
+            sim.step(min(steps, settle_steps - done))
+            pos = c.getBasePositionAndOrientation(robot.body)[0]
+            if np.all(np.isfinite(pos)):
+                terrain.cover(pos[0], pos[1], reach)
     v = config.speed_mps
     if mode != "follow":
         sim.drive(robot, *{"straight": (v, v), "turn_ccw": (-v, v), "turn_cw": (v, -v)}[mode])

@@ -400,6 +400,24 @@ class Simulator:
                              anisotropicFriction=[1.0, spec.wheel_lateral_friction_ratio, 1.0])
         return RobotHandle(body=body, spec=spec, left_joints=left, right_joints=right)
 
+    def set_state(self, robot: RobotHandle, position_m, rpy_rad, velocity_mps,
+                  angular_velocity_radps) -> None:
+        """Put ``robot``'s base at ``position_m`` with orientation ``rpy_rad`` (roll, pitch,
+        yaw) and world-frame velocities; each wheel turns at the rate its contact patch
+        would have if the base rolled without slip (forward speed and yaw rate)."""
+        c = self.client
+        orn = c.getQuaternionFromEuler([float(v) for v in rpy_rad])
+        c.resetBasePositionAndOrientation(robot.body, [float(v) for v in position_m], orn)
+        c.resetBaseVelocity(robot.body, [float(v) for v in velocity_mps],
+                            [float(v) for v in angular_velocity_radps])
+        yaw = float(rpy_rad[2])
+        forward = float(velocity_mps[0]) * math.cos(yaw) + float(velocity_mps[1]) * math.sin(yaw)
+        spin = 0.5 * robot.spec.track_width_m * float(angular_velocity_radps[2])
+        r = robot.spec.wheel_radius_m
+        for joints, side in ((robot.left_joints, forward - spin), (robot.right_joints, forward + spin)):
+            for j in joints:
+                c.resetJointState(robot.body, j, 0.0, targetVelocity=side / r)
+
     def drive(self, robot: RobotHandle, left_mps: float, right_mps: float) -> None:
         """Command the tyre surface speeds [m/s] of each side (velocity control at the
         spec's torque limit)."""

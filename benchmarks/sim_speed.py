@@ -24,7 +24,16 @@ threshold) and any ``--candidate`` settings, and prints side by side:
   compared sample by sample on the samples both runs have, over the runs
   that neither setting excluded (physics failures); also how often the end reasons agree.
   Agreement is split by the reference's class and into *clear* samples (reference
-  progress more than ``--clear-margin`` = 3 cm from d) and *marginal* ones.
+  progress more than ``--clear-margin`` = 3 cm from d) and *marginal* ones;
+* the same agreement on *one-second windows* (``window_*`` figures): every other setting
+  restarted from every ``--window-every``-th recorded state of the reference's straight runs
+  (pose and velocities, :func:`travlib.sim.simulate_run` with ``state=``) and driven for
+  T = 1 s, its label compared with the reference's label of that state. This is the
+  fidelity of a label (what happens in the next second from one state), free of the
+  divergence of whole runs: over 20 s a run that gets over an obstacle in one setting and
+  stays in the other differs in every later sample, which is why the reference built in
+  tiles agrees with itself on only 96-97 % of the clear samples of whole runs and on
+  98-100 % of the windows.
 
 The runs follow the datasets' protocol (``RunConfig()`` defaults: 20 s straight runs,
 start poses where the footprint can rest).
@@ -34,6 +43,7 @@ Usage::
     python benchmarks/sim_speed.py                   # 40 runs, 2 workers
     python benchmarks/sim_speed.py --runs 8 --json out.json
     python benchmarks/sim_speed.py --candidate timestep_s=0.025,solver_iterations=50
+    python benchmarks/sim_speed.py --runs 60 --reuse earlier.json --candidate ...  # only what is new
 
 This is a script, not a test: it takes minutes (the reference runs at a few
 times real time).
@@ -336,9 +346,10 @@ def main(argv: list[str] | None = None) -> int:
                              "(default: as many as --runs)")
     parser.add_argument("--candidate", action="append", default=[], metavar="K=V,...",
                         help="extra PhysicsConfig to measure, as changes to the production defaults")
-    parser.add_argument("--reuse-reference", metavar="JSON",
-                        help="take the reference runs that an earlier --json output has (same terrain, "
-                             "start pose and mode) instead of simulating them again")
+    parser.add_argument("--reuse", "--reuse-reference", dest="reuse", metavar="JSON",
+                        help="take the runs (same terrain, start pose and mode) and windows of every setting "
+                             "that an earlier --json output has with the same physics (the reference "
+                             "included) instead of simulating them again")
     parser.add_argument("--window-every", type=int, default=10, metavar="N",
                         help="restart every other setting from every N-th labelled state of the "
                              "reference's straight runs for one second (T) and compare labels "
@@ -367,31 +378,41 @@ def main(argv: list[str] | None = None) -> int:
     n_turn = args.runs if args.turn_runs is None else args.turn_runs
     jobs = [(k, pose, "straight") for k, pose in plan]
     jobs += [(k, pose, ("turn_ccw", "turn_cw")[i % 2]) for i, (k, pose) in enumerate(plan[:n_turn])]
-    reused: dict[tuple, dict] = {}
-    if args.reuse_reference:
-        with open(args.reuse_reference) as f:
+    reused: dict[str, dict[tuple, dict]] = {}          # setting -> (terrain, pose, mode) -> run
+    reused_windows: dict[str, list[dict]] = {}
+    if args.reuse:
+        with open(args.reuse) as f:
             old = json.load(f)
-        if (old["settings"]["reference"] != settings["reference"].to_dict()
-                or old["args"]["max_duration"] != args.max_duration):
-            parser.error(f"{args.reuse_reference} was made with another reference or max duration")
-        reused = {(r["terrain"], tuple(r["pose"]), r["mode"]): r for r in old["runs"]["reference"]}
-        if args.window_every and any(r["mode"] == "straight" and "states" not in r for r in reused.values()):
-            parser.error(f"{args.reuse_reference} has no reference states for the windows "
-                         "(made by an older version): run without --reuse-reference or with --window-every 0")
+        if old["args"]["max_duration"] != args.max_duration:
+            parser.error(f"{args.reuse} was made with another max duration")
+        same_windows = (args.window_every and all(old["args"].get(k) == getattr(args, k)
+                                                  for k in ("runs", "seed", "terrains", "window_every")))
+        for name, phys in settings.items():
+            match = next((o for o, d in old["settings"].items() if d == phys.to_dict()), None)
+            if match is None:
+                continue
+            reused[name] = {(r["terrain"], tuple(r["pose"]), r["mode"]): {**r, "setting": name}
+                            for r in old["runs"][match]}
+            if same_windows and match in old.get("windows", {}):
+                reused_windows[name] = [{**w, "setting": name} for w in old["windows"][match]]
+        if args.window_every and any(r["mode"] == "straight" and "states" not in r
+                                     for r in reused.get("reference", {}).values()):
+            parser.error(f"{args.reuse} has no reference states for the windows "
+                         "(made by an older version): run without --reuse or with --window-every 0")
 
     def key(k: int, pose: tuple, mode: str) -> tuple:
         return terrains[k].name, tuple(pose), mode
 
     tasks = [(name, phys.to_dict(), k, pose, mode, config_dict)
              for name, phys in settings.items() for k, pose, mode in jobs
-             if not (name == "reference" and key(k, pose, mode) in reused)]
+             if key(k, pose, mode) not in reused.get(name, {})]
     t0 = time.perf_counter()
     # "spawn": terrain generation may have started OpenMP threads, which fork() would break
     with ProcessPoolExecutor(max_workers=args.workers, mp_context=multiprocessing.get_context("spawn"),
                              initializer=_init_worker, initargs=(args.terrains,)) as pool:
         done = list(pool.map(_run_one, tasks, chunksize=1))
         fresh = {(r["setting"], r["terrain"], tuple(r["pose"]), r["mode"]): r for r in done}
-        results = {name: [fresh.get((name,) + key(k, pose, mode)) or reused[key(k, pose, mode)]
+        results = {name: [fresh.get((name,) + key(k, pose, mode)) or reused[name][key(k, pose, mode)]
                           for k, pose, mode in jobs] for name in settings}
         straight_ref = [r for r in results["reference"] if r["mode"] == "straight"]
         window_tasks = []
@@ -402,13 +423,17 @@ def main(argv: list[str] | None = None) -> int:
                     continue
                 states = [ref["states"][j] for j in picked]
                 window_tasks += [(name, phys.to_dict(), k, i, picked, states, config_dict)
-                                 for name, phys in settings.items() if name != "reference"]
-        windows: dict[str, list[dict]] = {name: [] for name in settings if name != "reference"}
+                                 for name, phys in settings.items()
+                                 if name != "reference" and name not in reused_windows]
+        windows = {name: list(reused_windows.get(name, [])) for name in settings if name != "reference"}
         for w in pool.map(_window_one, window_tasks, chunksize=1):
             windows[w["setting"]].append(w)
+        for parts in windows.values():
+            parts.sort(key=lambda w: w["run"])
     elapsed = time.perf_counter() - t0
     summary = summarise(results, clear_margin_m=args.clear_margin)
-    if window_tasks:
+    have_windows = bool(args.window_every) and any(windows.values())
+    if have_windows:
         for name, figures in summarise_windows(windows, straight_ref, args.clear_margin).items():
             summary[name].update(figures)
 
@@ -439,7 +464,7 @@ def main(argv: list[str] | None = None) -> int:
                  ("  turnable fraction", lambda n: summary[n]["turnable_fraction"]),
                  ("  turnable agreement", lambda n: summary[n]["turnable_agreement"]),
                  ("  |angle diff| [deg]", lambda n: summary[n]["turn_angle_mean_abs_diff_deg"])]
-    if window_tasks:
+    if have_windows:
         def window_cell(n: str, key: str) -> str:
             return "(the reference)" if n == "reference" else str(summary[n][key])
         rows += [("1 s windows from ref", lambda n: "" if n == "reference" else (
@@ -458,7 +483,7 @@ def main(argv: list[str] | None = None) -> int:
     checks = targets(summary)
     print("\ntargets (production): " + ", ".join(
         f"{k} {v['measured']} {'>=' if v['holds'] else '<'} {v['target']}" for k, v in checks.items()))
-    window_checks = window_targets(summary) if window_tasks else {}
+    window_checks = window_targets(summary) if have_windows else {}
     if window_checks:
         print("the same thresholds on the one-second windows (production): " + ", ".join(
             f"{k} {v['measured']} {'>=' if v['holds'] else '<'} {v['target']}"

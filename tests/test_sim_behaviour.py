@@ -25,3 +25,11 @@ def test_table_per_torque_limit():
         assert table.loc["40 cm wall", (torque, "outcome")] == "stalled"
         assert table.loc["40 cm wall", (torque, "max |pitch| [deg]")] < 30
         assert table.loc["3 cm step", (torque, "outcome")] == "crossed"
+
+
+def test_a_gentle_ramp_is_climbed_and_a_steep_one_is_not():
+    """Each case drives long enough to reach the top of a 20 degree ramp (1 m of rise)."""
+    cases = (BehaviourCase("20 deg ramp", "ramp", 20.0), BehaviourCase("35 deg ramp", "ramp", 35.0))
+    table = behaviour_table(torques_nm=(2.5,), cases=cases)
+    assert table.loc["20 deg ramp", ("2.5 N m", "outcome")] == "crossed"
+    assert table.loc["35 deg ramp", ("2.5 N m", "outcome")] == "stalled"

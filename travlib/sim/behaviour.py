@@ -2,8 +2,9 @@
 
 Each case is a 6 m x 3 m strip at 2 cm/px, flat but for one obstacle across it at
 ``x = 3 m`` (a wall, a step, a ramp, a ridge, a ledge, a bar); the robot starts at
-``x = 1 m`` heading ``+x`` (or at an angle) and drives for the run's 20 s. The outcome
-is one of
+``x = 1 m`` heading ``+x`` (or at an angle) and drives for :data:`DURATION_S` (40 s: at
+0.15 m/s the 20 s of a dataset run would not reach the top of the gentler ramps, so they
+would all read "stalled"). The outcome is one of
 
 ``crossed``
     its centre got past the obstacle (``x > 3.5 m`` for the walls, steps and ledges, past
@@ -104,9 +105,15 @@ def behaviour_strip(case: BehaviourCase) -> Heightmap:
     return Heightmap(np.tile(case.heights_m(_X_M), (150, 1)).astype(np.float32), _RES_M, name=case.name)
 
 
+#: How long each case drives [s]: long enough to reach the far end of a strip at 0.15 m/s.
+DURATION_S = 40.0
+
+
 def robot_behaviour(case: BehaviourCase, config: RunConfig | None = None) -> dict:
-    """Outcome, largest ``|pitch|`` [deg], mean forward speed [m/s] and end of one case's run."""
+    """Outcome, largest ``|pitch|`` [deg], mean forward speed [m/s] and end of one case's run
+    (``config``, default ``RunConfig()``, driven for at least :data:`DURATION_S`)."""
     config = config or RunConfig()
+    config = replace(config, max_duration_s=max(config.max_duration_s, DURATION_S))
     r = simulate_run(behaviour_strip(case), (1.0, 1.5, math.radians(case.yaw_deg)), config)
     p = r.poses
     x_max = float(p["x_m"].max())

@@ -64,7 +64,7 @@ def test_urdf_loads_with_the_spec_geometry(wheel_shape):
         assert mass == pytest.approx(spec.mass_kg)
         assert len(robot.left_joints) == len(robot.right_joints) == 2
         sim.drive(robot, 0.0, 0.0)
-        sim.step(240)
+        sim.step(round(2.0 / physics.timestep_s))                      # 2 s to settle
         pos = c.getBasePositionAndOrientation(robot.body)[0]
         assert pos[2] == pytest.approx(spec.base_height_m, abs=0.005)   # resting height on flat ground
         if wheel_shape == "cylinder":

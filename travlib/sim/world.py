@@ -61,26 +61,25 @@ GRAVITY_MPS2 = 9.81
 class PhysicsConfig:
     """Physics settings of a run; the defaults are travlib's production settings.
 
-    Production: 20 Hz steps (one per pose sample) with 50 solver iterations,
-    cylinder wheels, the heightfield at full resolution, built lazily as tiles.
-    :meth:`reference`: 240 Hz, 50 iterations, the whole map at full resolution.
-    Measured with ``benchmarks/sim_speed.py`` (60 straight runs of 20 s and 60 turn
-    runs on the training terrains, 2 cores; ``benchmarks/results/sim_speed.json``):
-    production runs at about 29 x real time per core against 2.7 x for the
-    reference. Restarted from 1,763 states of the reference's runs for one second
-    (T), it gives the reference's label on 99.7 % of its clear traversable states,
-    98.7 % of its clear non-traversable ones and 95 % of all its non-traversable
-    ones, with the reference's class mix (the reference restarted in tiles: 100 %,
-    99.8 %, 98 %). Over whole 20 s runs the labels agree less (92 % and 79 % of the
-    clear samples), but no setting can do much better there: built in tiles, a
-    change that only perturbs round-off, the reference agrees with itself on 97 %
-    and 96 % of the clear samples, because whether the robot gets over an obstacle
-    or stays is chaotic and a run that goes the other way changes all its later
-    samples. The heightfield's resolution is what matters: the previous production
-    settings (40 Hz, every second vertex, 40 x real time) were more permissive
-    (66.5 % traversable states against the reference's 64 %; 91 % agreement on its
-    clear non-traversable states), and 80 Hz at half resolution does not help
-    (92 %); 40 Hz at full resolution agrees as well as 20 Hz but runs at 17 x.
+    Production: 40 Hz steps with 50 solver iterations, cylinder wheels, the
+    heightfield at half resolution (every second vertex: 3.9 cm on the 2 cm
+    training maps), built lazily as tiles. :meth:`reference`: 240 Hz, 50
+    iterations, the whole map at full resolution. Measured with
+    ``benchmarks/sim_speed.py`` (60 straight runs of 20 s and 60 turn runs on the
+    training terrains, 2 cores; ``benchmarks/results/sim_speed.json``): production
+    runs at about 40 x real time per core against 2.7 x for the reference.
+    Restarted from 1,763 states of the reference's runs for one second (T), it
+    gives the reference's label on 99.6 % of its clear traversable states but only
+    90.8 % of its clear non-traversable ones (89.2 % of all non-traversable ones),
+    and it is more permissive (66.5 % traversable states against 63.9 %): the half
+    resolution turns some steps and narrow bars into short ramps. The full-resolution
+    heightfield at 20 Hz (``PhysicsConfig(timestep_s=1 / 20, heightfield_downsample=1)``)
+    gives 99.7 %, 98.7 % and 95.2 % with the reference's class mix at 28 x; it is not
+    the default yet (see chapter 2). Over whole 20 s runs labels agree less for every
+    setting: built in tiles, a change that only perturbs round-off, the reference
+    agrees with itself on only 96-97 % of the clear samples, because whether the
+    robot gets over an obstacle is chaotic and a run that goes the other way changes
+    all its later samples.
 
     Parameters
     ----------
@@ -117,9 +116,9 @@ class PhysicsConfig:
         so it is set again before every run.
     """
 
-    timestep_s: float = 1.0 / 20.0
+    timestep_s: float = 1.0 / 40.0
     solver_iterations: int = 50
-    heightfield_downsample: int = 1
+    heightfield_downsample: int = 2
     wheel_shape: str = "cylinder"
     crop: bool = True
     crop_margin_m: float = 0.3

@@ -159,12 +159,8 @@ def _window_one(task: tuple) -> dict:
     for row in states:
         result = simulate_run(_TERRAINS[terrain_index], None, config, state=row)
         sim_s += result.sim_time_s
-        if result.excluded:
-            progress.append(None)
-            labels.append(None)
-            continue
         p, lab = traversability_labels(result.poses, LABELS, failed=result.end_reason in FAILURE_REASONS)
-        known = bool(len(p)) and not np.isnan(p[0])
+        known = not result.excluded and bool(len(p)) and not np.isnan(p[0])
         progress.append(round(float(p[0]), 4) if known else None)
         labels.append(bool(lab[0]) if known else None)
     return {"setting": setting, "run": run_index, "samples": samples, "labels": labels,
@@ -308,20 +304,14 @@ TARGETS = {"agreement_on_ref_traversable_clear": 0.98, "agreement_on_ref_non_tra
            "agreement_on_ref_non_traversable": 0.90, "x_realtime_per_core_cpu": 20.0}
 
 
-def targets(summary: dict, setting: str = "production") -> dict:
-    """Each target of :data:`TARGETS` with the measured value and whether it holds."""
-    s = summary[setting]
-    return {k: {"target": v, "measured": s.get(k), "holds": s.get(k) is not None and s[k] >= v}
-            for k, v in TARGETS.items()}
-
-
-def window_targets(summary: dict, setting: str = "production") -> dict:
-    """The fidelity thresholds of :data:`TARGETS` applied to the one-second windows
-    (``window_*`` figures); the speed target is the runs' (a window is too short to time)."""
+def targets(summary: dict, setting: str = "production", prefix: str = "") -> dict:
+    """Each target of :data:`TARGETS` with the measured value and whether it holds; with
+    ``prefix="window_"`` the fidelity thresholds apply to the one-second windows (the speed
+    target stays the runs': a window is too short to time)."""
     s = summary[setting]
     out = {}
     for k, v in TARGETS.items():
-        key = k if k.startswith("x_realtime") else f"window_{k}"
+        key = k if k.startswith("x_realtime") else prefix + k
         out[key] = {"target": v, "measured": s.get(key), "holds": s.get(key) is not None and s[key] >= v}
     return out
 
@@ -440,6 +430,14 @@ def main(argv: list[str] | None = None) -> int:
     print(f"{args.runs} straight runs (seed {args.seed}, max {args.max_duration:g} s) and "
           f"{n_turn} turn runs on {len(terrains)} terrains ({args.terrains}); {args.workers} workers, "
           f"{elapsed:.0f} s wall in all\n")
+    def class_rows(prefix: str) -> list[tuple]:
+        """Agreement per reference class, clear and marginal (blank where a setting has none)."""
+        def cell(n: str, c: str, p: str) -> str:
+            value = summary[n].get(f"{prefix}agreement_on_ref_{c}{p}", "")
+            return f'{value} of {summary[n][f"{prefix}ref_{c}{p}_samples"]}' if value != "" else ""
+        return [(f"  ref {c[:8]}{p.replace('_', ' ')}", lambda n, c=c, p=p: cell(n, c, p))
+                for c in ("traversable", "non_traversable") for p in ("", "_clear", "_marginal")]
+
     rows = [("physics", lambda n: n),
             ("timestep [Hz]", lambda n: f"{1 / settings[n].timestep_s:g}"),
             ("solver iterations", lambda n: settings[n].solver_iterations),
@@ -454,9 +452,7 @@ def main(argv: list[str] | None = None) -> int:
             ("excluded runs", lambda n: summary[n]["excluded_runs"]),
             ("label agreement", lambda n: summary[n]["label_agreement"]),
             ("  on samples", lambda n: summary[n]["compared_samples"]),
-            *[(f"  ref {c[:8]}{p.replace('_', ' ')}", lambda n, c=c, p=p: (
-                f'{summary[n][f"agreement_on_ref_{c}{p}"]} of {summary[n][f"ref_{c}{p}_samples"]}'))
-              for c in ("traversable", "non_traversable") for p in ("", "_clear", "_marginal")],
+            *class_rows(""),
             ("end reason agreement", lambda n: summary[n]["end_reason_agreement"]),
             ("end reasons", lambda n: ", ".join(f"{k} {v}" for k, v in summary[n]["end_reasons"].items()))]
     if n_turn:
@@ -473,21 +469,17 @@ def main(argv: list[str] | None = None) -> int:
                  ("  traversable frac.", lambda n: window_cell(n, "window_traversable_fraction")),
                  ("  median |dprogress|", lambda n: window_cell(n, "window_progress_median_abs_diff_m")),
                  ("  label agreement", lambda n: window_cell(n, "window_label_agreement")),
-                 *[(f"  ref {c[:8]}{p.replace('_', ' ')}", lambda n, c=c, p=p: "" if n == "reference" else (
-                     f'{summary[n][f"window_agreement_on_ref_{c}{p}"]} of '
-                     f'{summary[n][f"window_ref_{c}{p}_samples"]}'))
-                   for c in ("traversable", "non_traversable") for p in ("", "_clear", "_marginal")]]
+                 *class_rows("window_")]
     width = max(28, *(len(str(fn(n))) + 2 for _, fn in rows for n in settings))
     for label, fn in rows:
         print(f"{label:<22}" + "".join(f"{str(fn(n)):<{width}}" for n in settings))
     checks = targets(summary)
-    print("\ntargets (production): " + ", ".join(
-        f"{k} {v['measured']} {'>=' if v['holds'] else '<'} {v['target']}" for k, v in checks.items()))
-    window_checks = window_targets(summary) if have_windows else {}
-    if window_checks:
-        print("the same thresholds on the one-second windows (production): " + ", ".join(
-            f"{k} {v['measured']} {'>=' if v['holds'] else '<'} {v['target']}"
-            for k, v in window_checks.items()))
+    window_checks = targets(summary, prefix="window_") if have_windows else {}
+    for title, found in (("\ntargets (production)", checks),
+                         ("the same thresholds on the one-second windows (production)", window_checks)):
+        if found:
+            print(f"{title}: " + ", ".join(f"{k} {v['measured']} {'>=' if v['holds'] else '<'} {v['target']}"
+                                           for k, v in found.items()))
     if args.json:
         with open(args.json, "w") as f:
             json.dump({"args": vars(args), "settings": {n: s.to_dict() for n, s in settings.items()},

@@ -512,14 +512,14 @@ def simulate_run(heightmap: Heightmap, start_pose, config: RunConfig | None = No
     grid = terrain.grid
     reach = spec.footprint_radius_m
     terrain.cover(start.x_m, start.y_m, reach)
-    coarse = grid.height_at(fx, fy)                     # the surface pybullet has (maybe downsampled)
-    z0 = float(max(under.max(), np.nanmax(coarse) if np.isfinite(coarse).any() else -np.inf))
     c = sim.client
     steps = config.steps_per_sample
     if state is not None:
         robot = sim.add_robot(spec, state[1:4], start.yaw_rad, physics.wheel_shape)
         sim.set_state(robot, state[1:4], state[4:7], state[7:10], state[10:13])
     else:
+        coarse = grid.height_at(fx, fy)                 # the surface pybullet has (maybe downsampled)
+        z0 = float(max(under.max(), np.nanmax(coarse) if np.isfinite(coarse).any() else -np.inf))
         robot = sim.add_robot(spec, (start.x_m, start.y_m, z0 + spec.base_height_m + SPAWN_CLEARANCE_M),
                               start.yaw_rad, physics.wheel_shape)
         sim.drive(robot, 0.0, 0.0)

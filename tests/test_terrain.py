@@ -232,7 +232,8 @@ def test_rails_are_narrow_grooves():
         groove = z < -0.005
         assert 0.01 < groove.mean() < 0.25
         runs_m = np.concatenate([run_lengths(row) for row in groove] + [run_lengths(col) for col in groove.T])
-        assert np.median(runs_m) * RES_M <= 0.25, "a groove is crossed in a few tens of cm"
+        crossing_m = np.median(runs_m) * RES_M                # grooves 20-32 cm wide, crossed at any angle
+        assert 0.20 <= crossing_m <= 0.40, "a groove is wider than a wheel (21.5 cm), crossed in tens of cm"
 
 
 def test_bars_are_straight_with_different_heights():

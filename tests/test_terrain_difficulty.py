@@ -5,7 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from travlib.sim import FAILURE_REASONS, RunConfig, sample_start_pose, simulate_run
+from travlib.heightmap import Heightmap
+from travlib.sim import FAILURE_REASONS, RunConfig, StartPose, sample_start_pose, simulate_run
 from travlib.sim.labels import traversability_labels
 from travlib.terrain import SET_FAMILIES, TerrainConfig, generate_terrain
 
@@ -30,10 +31,21 @@ def test_a_family_at_its_hard_corner_stops_the_robot(family):
 
 
 def test_the_easy_corner_is_flat_and_traversable():
+    """Driving from flat ground into the easy corner of a mixed map, along x, y and the diagonal.
+
+    The map is padded with 1.2 m of flat ground before its easy corner (a start inside the map must
+    keep its patch on the map, ``edge_margin_m``, which puts it 0.85-1.2 m in, where the features
+    are already at 5-12 % of full strength: holes 3-7 cm deep, grooves with vertical walls, which
+    slow even the 240 Hz reference to the threshold d on some maps). The runs cross the flat
+    margin and reach 1.1-1.5 m into the map.
+    """
     hm = generate_terrain(TerrainConfig("mixed", seed=0))
     assert np.abs(hm.heights_m[:25, :25]).max() < 1e-6       # x, y < 0.49 m: the ramps are still 0
-    easy = np.zeros(hm.shape, bool)
-    easy[:60, :60] = True                                     # x, y < 1.2 m: the features are small
-    config = RunConfig(max_duration_s=4.0)
-    run = simulate_run(hm, sample_start_pose(hm, config, 1, valid_mask=easy), config)
-    assert negative_fraction(run) == 0.0
+    pad = 60                                                  # 1.2 m of flat ground before the corner
+    padded = Heightmap(np.pad(hm.heights_m, ((pad, 0), (pad, 0))), resolution_m=hm.resolution_m,
+                       name="mixed-padded")
+    config = RunConfig(max_duration_s=8.0)
+    for heading_deg in (0, 45, 90):
+        run = simulate_run(padded, StartPose(1.5, 1.5, np.radians(heading_deg)), config)
+        assert run.end_reason == "timeout", (heading_deg, run.end_reason)
+        assert negative_fraction(run) == 0.0, heading_deg

@@ -523,12 +523,16 @@ def simulate_run(heightmap: Heightmap, start_pose, config: RunConfig | None = No
         robot = sim.add_robot(spec, (start.x_m, start.y_m, z0 + spec.base_height_m + SPAWN_CLEARANCE_M),
                               start.yaw_rad, physics.wheel_shape)
         sim.drive(robot, 0.0, 0.0)
-        settle_steps = int(round(config.settle_time_s / physics.timestep_s))
-        for done in range(0, settle_steps, steps):              # a robot may slide while it settles
-            sim.step(min(steps, settle_steps - done))
+        dt_settle = physics.settle_step_s               # finer than the driving step: see PhysicsConfig
+        sim.set_timestep(dt_settle)
+        settle_steps = int(round(config.settle_time_s / dt_settle))
+        chunk = max(1, int(round(config.sample_period_s / dt_settle)))
+        for done in range(0, settle_steps, chunk):              # a robot may slide while it settles
+            sim.step(min(chunk, settle_steps - done))
             pos = c.getBasePositionAndOrientation(robot.body)[0]
             if np.all(np.isfinite(pos)):
                 terrain.cover(pos[0], pos[1], reach)
+        sim.set_timestep(physics.timestep_s)
     v = config.speed_mps
     if mode != "follow":
         sim.drive(robot, *{"straight": (v, v), "turn_ccw": (-v, v), "turn_cw": (v, -v)}[mode])

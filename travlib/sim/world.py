@@ -114,16 +114,24 @@ class PhysicsConfig:
     contact_breaking_threshold_m : float
         Bullet's contact breaking threshold [m]; a process-wide global in Bullet,
         so it is set again before every run.
+    settle_timestep_s : float
+        Physics step while a spawned robot settles onto the terrain before it
+        drives [s] (the finer of this and ``timestep_s`` is used). Dropped onto the
+        ground at 20 Hz, the robot lands less cleanly than at 40 Hz and its first
+        second of driving lags the reference's (on 30 runs, another label than the
+        reference's on 17 % of the first 10 samples, against 10 % when it settles at
+        40 Hz). A run restarted from a recorded state does not settle.
     """
 
-    timestep_s: float = 1.0 / 40.0
+    timestep_s: float = 1.0 / 20.0
     solver_iterations: int = 50
-    heightfield_downsample: int = 2
+    heightfield_downsample: int = 1
     wheel_shape: str = "cylinder"
     crop: bool = True
     crop_margin_m: float = 0.3
     crop_tile_cells: int = 32
     contact_breaking_threshold_m: float = 0.02
+    settle_timestep_s: float = 1.0 / 40.0
 
     def __post_init__(self) -> None:
         if not (self.timestep_s > 0 and math.isfinite(self.timestep_s)):
@@ -143,6 +151,14 @@ class PhysicsConfig:
             raise TravlibError(f"crop_tile_cells must be a positive integer, got {self.crop_tile_cells}")
         if self.contact_breaking_threshold_m <= 0:
             raise TravlibError("contact_breaking_threshold_m must be positive")
+        if not (self.settle_timestep_s > 0 and math.isfinite(self.settle_timestep_s)):
+            raise TravlibError(f"settle_timestep_s must be positive, got {self.settle_timestep_s}")
+
+    @property
+    def settle_step_s(self) -> float:
+        """Physics step while a spawned robot settles [s]: the finer of ``settle_timestep_s``
+        and ``timestep_s``."""
+        return min(self.settle_timestep_s, self.timestep_s)
 
     @classmethod
     def reference(cls) -> PhysicsConfig:
@@ -436,6 +452,10 @@ class Simulator:
         self.client.setJointMotorControlArray(
             robot.body, joints, pybullet.VELOCITY_CONTROL, targetVelocities=speeds,
             forces=[robot.spec.max_wheel_torque_nm] * len(joints))
+
+    def set_timestep(self, timestep_s: float) -> None:
+        """Change the physics step [s] (the other parameters of :meth:`reset` stay)."""
+        self.client.setPhysicsEngineParameter(fixedTimeStep=float(timestep_s))
 
     def step(self, n: int = 1) -> None:
         """Advance the physics by ``n`` steps."""

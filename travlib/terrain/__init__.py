@@ -25,7 +25,7 @@ slope_rocks  a slope rising 0.5-1.5 m along x with undulations steepening  0 .. 
              along x (past 40 deg), rocks up to 50 cm growing along y
 steps        terraces: relief growing along x and y, ``floor``-quantised   0 .. 1.6
              into flat treads and risers of 6-30 cm
-rails        grooves 14-22 cm wide and up to 30 cm deep along curved       -0.3 .. 0
+rails        grooves 20-32 cm wide and up to 30 cm deep along curved       -0.3 .. 0
              lines, one set deepening along x, the other along y
 bars         straight bars across x or y (blocks or rounded speed bumps)   0 .. 0.3
              up to 30 cm, each of its own height, taller towards the far

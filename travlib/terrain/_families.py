@@ -92,13 +92,14 @@ def steps(c: Canvas) -> np.ndarray:
 
 @register_family("rails", height_range_m=(-0.3, 0.0))
 def rails(c: Canvas) -> np.ndarray:
-    """Rail-like grooves 14 to 22 cm wide and up to 30 cm deep along curved lines: deeper along x for
-    one set, along y for the other."""
-    half_width_m = c.uniform("half_width_m", 0.07, 0.11)
+    """Rail-like grooves 20 to 32 cm wide and up to 30 cm deep along curved lines: deeper along x for
+    one set, along y for the other. A wheel (21.5 cm) falls into one; narrower grooves are bridged by
+    the wheels and stop the robot only when the heightfield is coarser than the map (chapter 2)."""
+    half_width_m = c.uniform("half_width_m", 0.10, 0.16)
     depth = np.zeros(c.shape)
     for axis, weight in (("x", c.wx), ("y", c.wy)):
         depth_m = c.uniform(f"depth_{axis}_m", 0.18, 0.30)
-        period_m = c.uniform(f"period_{axis}_m", 1.2, 3.0)
+        period_m = c.uniform(f"period_{axis}_m", 1.8, 4.5)
         grooves = _grooves(c.noise(period_m), c.resolution_m, half_width_m)
         depth = np.maximum(depth, depth_m * weight * grooves)
     return -depth

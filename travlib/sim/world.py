@@ -61,25 +61,26 @@ GRAVITY_MPS2 = 9.81
 class PhysicsConfig:
     """Physics settings of a run; the defaults are travlib's production settings.
 
-    Production: 40 Hz steps with 50 solver iterations, cylinder wheels, the
-    heightfield at half resolution (every second vertex: 3.9 cm on the 2 cm
-    training maps), built lazily as tiles. :meth:`reference`: 240 Hz, 50
-    iterations, the whole map at full resolution. Measured with
+    Production: 20 Hz steps (one per pose sample) with 50 solver iterations,
+    cylinder wheels, the heightfield at full resolution, built lazily as tiles;
+    a spawned robot settles at 40 Hz (``settle_timestep_s``). :meth:`reference`:
+    240 Hz, 50 iterations, the whole map at full resolution. Measured with
     ``benchmarks/sim_speed.py`` (60 straight runs of 20 s and 60 turn runs on the
     training terrains, 2 cores; ``benchmarks/results/sim_speed.json``): production
-    runs at about 40 x real time per core against 2.7 x for the reference.
-    Restarted from 1,763 states of the reference's runs for one second (T), it
-    gives the reference's label on 99.6 % of its clear traversable states but only
-    90.8 % of its clear non-traversable ones (89.2 % of all non-traversable ones),
-    and it is more permissive (66.5 % traversable states against 63.9 %): the half
-    resolution turns some steps and narrow bars into short ramps. The full-resolution
-    heightfield at 20 Hz (``PhysicsConfig(timestep_s=1 / 20, heightfield_downsample=1)``)
-    gives 99.7 %, 98.7 % and 95.2 % with the reference's class mix at 28 x; it is not
-    the default yet (see chapter 2). Over whole 20 s runs labels agree less for every
-    setting: built in tiles, a change that only perturbs round-off, the reference
-    agrees with itself on only 96-97 % of the clear samples, because whether the
-    robot gets over an obstacle is chaotic and a run that goes the other way changes
-    all its later samples.
+    runs at about 25 x real time per core (CPU time, beside a dataset build; 28 x
+    on a quiet machine) against 2.7 x for the reference. Restarted from 1,853
+    states of the reference's runs for one second (T), it gives the reference's
+    label on 99.7 % of its clear traversable states, 99.1 % of its clear
+    non-traversable ones and 96.2 % of all non-traversable ones, with the
+    reference's class mix. The previous production setting, every second vertex
+    at 40 Hz (``PhysicsConfig(timestep_s=1 / 40, heightfield_downsample=2)``),
+    runs at about 39 x but gives 93.6 % on the clear non-traversable states and is
+    more permissive: the half resolution turns vertical steps and narrow bars into
+    short ramps. Over whole 20 s runs labels agree less for every setting: built
+    in tiles, a change that only perturbs round-off, the reference agrees with
+    itself on only 96-97 % of the clear samples, because whether the robot gets
+    over an obstacle is chaotic and a run that goes the other way changes all its
+    later samples.
 
     Parameters
     ----------
@@ -118,9 +119,10 @@ class PhysicsConfig:
         Physics step while a spawned robot settles onto the terrain before it
         drives [s] (the finer of this and ``timestep_s`` is used). Dropped onto the
         ground at 20 Hz, the robot lands less cleanly than at 40 Hz and its first
-        second of driving lags the reference's (on 30 runs, another label than the
-        reference's on 17 % of the first 10 samples, against 10 % when it settles at
-        40 Hz). A run restarted from a recorded state does not settle.
+        second of driving lags the reference's (over the first 10 samples of the 60
+        runs of ``benchmarks/sim_speed.py``, another label than the reference's on
+        14 % when it settled at 20 Hz, 10 % at 40 Hz). A run restarted from a
+        recorded state does not settle.
     """
 
     timestep_s: float = 1.0 / 20.0

@@ -88,7 +88,8 @@ class CNNConfig:
         is exactly the paper's network.
     optimizer : {"adam", "adadelta"}
         Adam (default) or the paper's Adadelta. Measured on the paper profile's datasets
-        (450k balanced training samples, early stopping with patience 12): the zero-sum
+        of the previous physics settings (40 Hz, half-resolution heightfield; 450k balanced
+        training samples, early stopping with patience 12): the zero-sum
         network reaches a synthetic-evaluation AUC of 0.964 with Adam against 0.953 with
         Adadelta, and the paper's unconstrained network 0.963 with Adadelta: the zero-sum
         constraint costs nothing once the optimiser is Adam.
@@ -121,7 +122,8 @@ class CNNConfig:
         place the mirror swaps the direction, which the datasets draw by a fair coin, so the
         label's distribution is unchanged); ``"rot180"``, the patch rotated by 180 degrees
         (exact for turns in place of a front-back symmetric robot, wrong for driving
-        straight). Default: none (the paper's). Measured at the paper profile: the traversability
+        straight). Default: none (the paper's). Measured at the paper profile (previous physics
+        settings): the traversability
         CNN with ``("mirror",)`` stopped early after 18 epochs at a synthetic-evaluation AUC of
         0.951, against 0.964 without; the turn CNN gains (:class:`TurnCNNConfig`).
     seed : int
@@ -407,14 +409,15 @@ class CNNModel(Model):
 class TurnCNNConfig(CNNConfig):
     """:class:`CNNConfig` with defaults for the small turn-in-place datasets (one sample per run).
 
-    A turn dataset has one sample per run (2,933 at the paper profile), so the defaults use all
+    A turn dataset has one sample per run (2,947 at the paper profile), so the defaults use all
     of them and their symmetries: class weights instead of the balanced view (which would drop
     half the samples), and the patch mirrored and rotated by 180 degrees at random
-    (:data:`AUGMENTATIONS`). Measured at the paper profile (synthetic-evaluation / Quarry AUC on
-    the natural mix): balanced view, no augmentation, patience 6 0.633 / 0.539; class weights
+    (:data:`AUGMENTATIONS`). Measured at the paper profile on the datasets of the previous physics
+    settings (synthetic-evaluation / Quarry AUC on the natural mix): balanced view, no
+    augmentation, patience 6 0.633 / 0.539; class weights
     0.753 / 0.554; class weights and both symmetries 0.777 / 0.578 (a random forest on the patch
     averaged to 15 x 15 cells: 0.80 / 0.60, so the CNN is not far from what these few samples
-    allow).
+    allow). The shipped turn CNN, these defaults on today's datasets: 0.758 / 0.617.
     """
 
     batch_size: int = 32

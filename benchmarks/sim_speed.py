@@ -44,6 +44,9 @@ Usage::
     python benchmarks/sim_speed.py --runs 8 --json out.json
     python benchmarks/sim_speed.py --candidate timestep_s=0.025,solver_iterations=50
     python benchmarks/sim_speed.py --runs 60 --reuse earlier.json --candidate ...  # only what is new
+    python benchmarks/sim_speed.py --runs 60 --candidate heightfield_downsample=2,timestep_s=1/40 \
+        --candidate-name "40 Hz, 1/2 res (previous production)" --json run.json \
+        --results benchmarks/results/sim_speed.json     # the committed figures, chapter 2 reads them
 
 This is a script, not a test: it takes minutes (the reference runs at a few
 times real time).
@@ -336,6 +339,8 @@ def main(argv: list[str] | None = None) -> int:
                              "(default: as many as --runs)")
     parser.add_argument("--candidate", action="append", default=[], metavar="K=V,...",
                         help="extra PhysicsConfig to measure, as changes to the production defaults")
+    parser.add_argument("--candidate-name", action="append", default=[], metavar="NAME",
+                        help="name of the --candidate of the same position (default: candidateN)")
     parser.add_argument("--reuse", "--reuse-reference", dest="reuse", metavar="JSON",
                         help="take the runs (same terrain, start pose and mode) and windows of every setting "
                              "that an earlier --json output has with the same physics (the reference "
@@ -345,6 +350,10 @@ def main(argv: list[str] | None = None) -> int:
                              "reference's straight runs for one second (T) and compare labels "
                              "(default 10; 0: no windows)")
     parser.add_argument("--json", metavar="PATH", help="also write the figures (and per-run results) as JSON")
+    parser.add_argument("--results", metavar="PATH",
+                        help="also write the figures alone, candidates apart (as in benchmarks/results/)")
+    parser.add_argument("--note", default="", metavar="TEXT",
+                        help="what the --results file should say about the machine and the run")
     args = parser.parse_args(argv)
 
     settings = {"reference": PhysicsConfig.reference(), "production": PhysicsConfig()}
@@ -352,8 +361,15 @@ def main(argv: list[str] | None = None) -> int:
         settings = {"reference": settings["reference"],
                     "reference_tiles": replace(PhysicsConfig.reference(), crop=True),
                     "production": settings["production"]}
-    for i, text in enumerate(args.candidate):
-        settings[f"candidate{i + 1}"] = parse_candidate(text)
+    if len(args.candidate_name) > len(args.candidate):
+        parser.error("more --candidate-name than --candidate")
+    names = args.candidate_name + [f"candidate{i + 1}" for i in range(len(args.candidate_name),
+                                                                      len(args.candidate))]
+    if len(set(names) | set(settings)) != len(names) + len(settings):
+        parser.error("candidate names must differ from each other and from the built-in settings")
+    candidates = dict(zip(names, map(parse_candidate, args.candidate), strict=True))
+    settings.update(candidates)
+    load_start = os.getloadavg()
     base = RunConfig(max_duration_s=args.max_duration)
     config_dict = {k: v for k, v in base.to_dict().items() if k != "physics"}
 
@@ -485,7 +501,30 @@ def main(argv: list[str] | None = None) -> int:
             json.dump({"args": vars(args), "settings": {n: s.to_dict() for n, s in settings.items()},
                        "summary": summary, "targets": checks, "window_targets": window_checks,
                        "runs": results, "windows": windows}, f, indent=1)
+    if args.results:
+        with open(args.results, "w") as f:
+            json.dump(results_file(args, settings, summary, checks, window_checks, list(candidates),
+                                   load_start), f, indent=1)
     return 0
+
+
+def results_file(args, settings: dict, summary: dict, checks: dict, window_checks: dict,
+                 candidates: list[str], load_start: tuple) -> dict:
+    """The figures of a run without its per-run results: the built-in settings, and the
+    ``--candidate`` settings apart under ``candidates`` (``settings`` and ``results``)."""
+    main = [n for n in settings if n not in candidates]
+    return {"args": {**vars(args), "json": None, "results": None, "note": None},
+            "settings": {n: settings[n].to_dict() for n in main},
+            "summary": {n: summary[n] for n in main},
+            "targets": checks, "window_targets": window_checks,
+            "candidates": {"note": "changes to the production settings, measured in the same run against "
+                                   "the same reference runs and states (--candidate)",
+                           "settings": {n: settings[n].to_dict() for n in candidates},
+                           "results": {n: summary[n] for n in candidates}},
+            "machine": {"cpu_count": os.cpu_count(), "load_avg_start": list(load_start),
+                        "load_avg_end": list(os.getloadavg()),
+                        "note": " ".join(filter(None, (args.note, "CPU-time speeds (x RT/core (cpu)) are the "
+                                                                  "robust ones on a loaded machine")))}}
 
 
 if __name__ == "__main__":

@@ -16,22 +16,52 @@ if [ -x "$VENV/bin/python" ] && [ "$(cat "$stamp" 2>/dev/null)" = "$want" ]; the
   exit 0
 fi
 echo "setup: installing environment.lock into $VENV" >&2
+mkdir -p "$VENV"
+# The environment takes about 3 GB; pip also unpacks wheels under TMPDIR. Say so before pip
+# fails half-way with "No space left on device".
+need_mb=3500
+free_mb() { df -Pm "$1" 2>/dev/null | awk 'NR==2 {print $4}'; }
+for where in "$VENV" "${TMPDIR:-/tmp}"; do
+  have=$(free_mb "$where")
+  if [ -n "$have" ] && [ "$have" -lt "$need_mb" ]; then
+    echo "setup: warning: only $have MB free under $where; the environment needs about $need_mb MB" >&2
+  fi
+done
 [ -x "$VENV/bin/python" ] || "$PY" -m venv "$VENV"
-pip=("$VENV/bin/python" -m pip --disable-pip-version-check)
+# --no-cache-dir: the wheels come from local folders or PyPI once; a second copy in pip's
+# cache only costs disk.
+pip=("$VENV/bin/python" -m pip --disable-pip-version-check --no-cache-dir)
 # pip's configuration here names local indexes that hold only some packages; hide its notes on the others
-exec 2> >(grep -v --line-buffered "is ignored: it is neither a file nor a directory" >&2)
-if ! "${pip[@]}" install -q --require-hashes --no-deps -r environment.lock; then
-  # A machine that only reaches PyPI has no torch CPU wheel (+cpu): install everything
-  # else with its hashes, then PyPI's torch release of the same version with its own
-  # (CUDA) dependencies; see DEVELOPERS.md.
-  echo "setup: the locked torch wheel is not available here; falling back to PyPI's torch" >&2
+# (pip's output is kept in memory, in $out: a full disk could not hold a log file)
+out=
+quiet() { printf '%s\n' "$out" | grep -v "is ignored: it is neither a file nor a directory" >&2 || true; }
+# After a failed pip call: say why in one line and stop.
+die() {
+  quiet
+  if [[ $out == *"No space left on device"* ]]; then
+    echo "setup: out of disk space while installing into $VENV ($(free_mb "$VENV") MB free there," \
+      "$(free_mb "${TMPDIR:-/tmp}") MB under ${TMPDIR:-/tmp}); free about $need_mb MB and run again" >&2
+  else
+    echo "setup: pip failed (its errors are above)" >&2
+  fi
+  exit 1
+}
+if ! out=$("${pip[@]}" install -q --require-hashes --no-deps -r environment.lock 2>&1); then
+  # Only a missing torch CPU wheel (+cpu) has a fallback: a machine that reaches only PyPI.
+  # Install everything else with its hashes, then PyPI's torch release of the same version
+  # with its own (CUDA) dependencies; see DEVELOPERS.md.
+  printf '%s\n' "$out" | grep -Eq "(No matching distribution found for|Cannot install) torch==[^ ]*\+cpu" || die
+  quiet
+  echo "setup: the locked torch wheel (+cpu) is not available here; falling back to PyPI's torch" >&2
   tmp=$(mktemp)
   awk '/^torch==/{skip=1} skip&&!/\\$/{skip=0; next} !skip' environment.lock > "$tmp"
-  "${pip[@]}" install -q --require-hashes --no-deps -r "$tmp"
+  out=$("${pip[@]}" install -q --require-hashes --no-deps -r "$tmp" 2>&1) || { rm -f "$tmp"; die; }
   rm -f "$tmp"
   torch_pin=$(sed -n 's/^# pypi-fallback: \(torch==[^ ]*\).*/\1/p' environment.lock)
-  "${pip[@]}" install -q "$torch_pin"
+  out=$("${pip[@]}" install -q "$torch_pin" 2>&1) || die
 fi
+quiet
+exec 2> >(grep -v --line-buffered "is ignored: it is neither a file nor a directory" >&2)
 "${pip[@]}" install -q --no-deps --no-build-isolation -e .
 "${pip[@]}" check
 echo "$want" > "$stamp"

@@ -21,7 +21,7 @@ def travlib(*args, check=True):
 
 def test_help_lists_commands():
     out = travlib("--help").stdout
-    for cmd in ("terrain", "info", "maps"):
+    for cmd in ("terrain", "info", "maps", "cache"):
         assert cmd in out
 
 
@@ -67,3 +67,26 @@ def test_bad_input_one_line_error(tmp_path, args, message):
     lines = proc.stderr.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("travlib: error:") and message in lines[0]
     assert "Traceback" not in proc.stderr
+
+
+def test_cache_list_and_prune(tmp_path, monkeypatch):
+    from travlib.cache import cached
+
+    root = tmp_path / "cache"
+    monkeypatch.setenv("TRAVLIB_CACHE", str(root))
+    folder = cached("model", {"seed": 1}, lambda f: (f / "model.npz").write_bytes(b"0" * 2000),
+                    model_kind="cnn")
+    listing = json.loads(travlib("cache", "list", "--json").stdout)
+    assert listing["root"] == str(root) and listing["total_bytes"] > 2000
+    (entry,) = listing["entries"]
+    assert entry["kind"] == "model" and entry["complete"] and entry["what"] == "cnn"
+    assert "total: 1 entries" in travlib("cache").stdout
+    bad_calls = [((), "say what to prune"), (("--unused-days", "0", "--kind", "nope"), "no cache kind")]
+    for bad, message in bad_calls:
+        proc = travlib("cache", "prune", *bad, check=False)
+        assert proc.returncode == 2 and message in proc.stderr
+        assert proc.stderr.strip().count("\n") == 0
+    dry = travlib("cache", "prune", "--max-size-gb", "0", "--dry-run")
+    assert "would remove model/" in dry.stdout and folder.exists()
+    travlib("cache", "prune", "--unused-days", "0")
+    assert not folder.exists() and json.loads(travlib("cache", "list", "--json").stdout)["entries"] == []

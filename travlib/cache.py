@@ -8,6 +8,12 @@ Atomicity: an entry is built in a temporary sibling folder and renamed into
 place only once complete, so a killed run never leaves an entry that loads as
 valid (a leftover temporary folder is ignored and cleaned on the next build).
 Single files are written the same way with :func:`atomic_write`.
+
+Housekeeping: a cache hit touches the entry's ``meta.json``, so its modification
+time is when the entry was last used. :func:`list_entries` lists the entries (with
+their size and last use) and :func:`select_prunable` picks the ones to delete by
+age or to bring the cache under a size, least recently used first;
+``travlib cache list`` and ``travlib cache prune`` are the command line.
 """
 
 from __future__ import annotations
@@ -18,6 +24,7 @@ import os
 import shutil
 import tempfile
 import time
+from dataclasses import dataclass
 from pathlib import Path
 
 from .config import config_hash, to_dict
@@ -119,6 +126,7 @@ def cached(kind: str, config, build, **extra) -> Path:
     final = entry_path(kind, config)
     if (final / META).exists():
         load_meta(final, config)
+        mark_used(final)
         return final
     final.parent.mkdir(parents=True, exist_ok=True)
     for stale in final.parent.glob(f".{final.name}.*.tmp"):
@@ -137,3 +145,124 @@ def cached(kind: str, config, build, **extra) -> Path:
         shutil.rmtree(tmp, ignore_errors=True)
         raise
     return final
+
+
+# ----------------------------------------------------------------- housekeeping
+def mark_used(folder: Path) -> None:
+    """Record that the entry in ``folder`` was used now (its ``meta.json`` mtime); silent if read-only."""
+    with contextlib.suppress(OSError):
+        os.utime(Path(folder) / META)
+
+
+@dataclass(frozen=True)
+class CacheEntry:
+    """One folder of the cache.
+
+    Attributes
+    ----------
+    kind, key : str
+        ``<cache>/<kind>/<key>``; a leftover temporary build folder has a key that
+        starts with a dot and ends in ``.tmp``.
+    path : Path
+    size_bytes : int
+        Everything under the folder.
+    last_used_unix_s : float
+        The ``meta.json`` mtime of a complete entry (creation, then every cache hit);
+        for an incomplete one the newest file in it.
+    complete : bool
+        False for an interrupted build: a leftover temporary folder, or a dataset whose
+        generation was interrupted (resumable until it is deleted).
+    what : str
+        A short description from ``meta.json`` (name, mode, model kind, heightmap).
+    """
+
+    kind: str
+    key: str
+    path: Path
+    size_bytes: int
+    last_used_unix_s: float
+    complete: bool
+    what: str
+
+
+def _describe_meta(meta: dict) -> str:
+    cfg = meta.get("config") if isinstance(meta.get("config"), dict) else {}
+    parts = [meta.get("name"), meta.get("mode"), meta.get("model_kind"),
+             meta.get("heightmap") or cfg.get("heightmap")]
+    counts = meta.get("counts")
+    if isinstance(counts, dict) and "samples" in counts:
+        parts.append(f"{counts['samples']:,} samples")
+    return ", ".join(str(p) for p in parts if p not in (None, ""))
+
+
+def _scan(folder: Path) -> tuple[int, float]:
+    """Total size [bytes] and newest mtime [unix s] of the files under ``folder``."""
+    size, newest = 0, 0.0
+    for dirpath, _, files in os.walk(folder):
+        for name in files:
+            with contextlib.suppress(OSError):
+                st = os.stat(os.path.join(dirpath, name))
+                size += st.st_size
+                newest = max(newest, st.st_mtime)
+    return size, newest
+
+
+def list_entries(root: Path | None = None) -> list[CacheEntry]:
+    """Every entry of the cache at ``root`` (default :func:`cache_root`), by kind then key."""
+    root = Path(root) if root is not None else cache_root()
+    out = []
+    for kind_dir in sorted(p for p in root.iterdir() if p.is_dir()) if root.exists() else []:
+        for folder in sorted(p for p in kind_dir.iterdir() if p.is_dir()):
+            size, newest = _scan(folder)
+            meta_file = folder / META
+            complete = meta_file.exists() and not folder.name.startswith(".")
+            what = ""
+            if complete:
+                with contextlib.suppress(OSError, ValueError):
+                    what = _describe_meta(json.loads(meta_file.read_text()))
+                with contextlib.suppress(OSError):
+                    newest = meta_file.stat().st_mtime
+            out.append(CacheEntry(kind=kind_dir.name, key=folder.name, path=folder, size_bytes=size,
+                                  last_used_unix_s=newest or folder.stat().st_mtime,
+                                  complete=complete, what=what or ("(incomplete)" if not complete else "")))
+    return out
+
+
+def select_prunable(entries: list[CacheEntry], unused_for_s: float | None = None,
+                    max_total_bytes: int | None = None, now_unix_s: float | None = None) -> list[CacheEntry]:
+    """The entries to delete, least recently used first.
+
+    Parameters
+    ----------
+    entries : list of CacheEntry
+        Candidates (for example the entries of some kinds only).
+    unused_for_s : float, optional
+        Delete every entry not used for this long [s].
+    max_total_bytes : int, optional
+        Then delete least recently used entries until the rest total at most this [bytes].
+    now_unix_s : float, optional
+        The present [unix s] (default: now).
+    """
+    if unused_for_s is None and max_total_bytes is None:
+        raise CacheError("say what to prune: an age (unused_for_s) or a size (max_total_bytes)")
+    if min(unused_for_s or 0, max_total_bytes or 0) < 0:
+        raise CacheError("the age and the size to prune to must be >= 0")
+    now = time.time() if now_unix_s is None else now_unix_s
+    by_age = sorted(entries, key=lambda e: e.last_used_unix_s)
+    chosen = [e for e in by_age if unused_for_s is not None and now - e.last_used_unix_s > unused_for_s]
+    if max_total_bytes is not None:
+        kept = [e for e in by_age if e not in chosen]
+        total = sum(e.size_bytes for e in kept)
+        for e in kept:
+            if total <= max_total_bytes:
+                break
+            chosen.append(e)
+            total -= e.size_bytes
+    return chosen
+
+
+def remove_entry(entry: CacheEntry) -> None:
+    """Delete an entry's folder (its ``meta.json`` first, so a half-deleted entry never loads)."""
+    with contextlib.suppress(FileNotFoundError):
+        os.unlink(entry.path / META)
+    shutil.rmtree(entry.path, ignore_errors=True)

@@ -73,6 +73,78 @@ def _cmd_maps(args: argparse.Namespace) -> int:
     return 0
 
 
+def _fmt_bytes(n: int) -> str:
+    for unit in ("B", "KB", "MB", "GB"):
+        if n < 1000 or unit == "GB":
+            return f"{n:.0f} {unit}" if unit == "B" else f"{n:.1f} {unit}"
+        n /= 1000
+    return f"{n:.1f} GB"
+
+
+def _fmt_age(seconds: float) -> str:
+    for unit, s in (("d", 86400), ("h", 3600), ("min", 60)):
+        if seconds >= s:
+            return f"{seconds / s:.0f} {unit} ago"
+    return "just now"
+
+
+def _cache_entries(args: argparse.Namespace):
+    from .cache import cache_root, list_entries
+
+    root = cache_root()
+    entries = list_entries(root)
+    if args.kind:
+        known = sorted({e.kind for e in entries})
+        for k in args.kind:
+            if k not in known:
+                raise TravlibError(f"no cache kind {k!r} in {root} (there are: {', '.join(known) or 'none'})")
+        entries = [e for e in entries if e.kind in args.kind]
+    return root, entries
+
+
+def _cmd_cache_list(args: argparse.Namespace) -> int:
+    import time
+
+    root, entries = _cache_entries(args)
+    now = time.time()
+    if args.json:
+        print(json.dumps({"root": str(root), "total_bytes": sum(e.size_bytes for e in entries),
+                          "entries": [{"kind": e.kind, "key": e.key, "size_bytes": e.size_bytes,
+                                       "last_used_unix_s": round(e.last_used_unix_s, 3),
+                                       "complete": e.complete, "what": e.what} for e in entries]}))
+        return 0
+    print(f"{root}")
+    for e in entries:
+        print(f"  {e.kind:20s} {e.key:24s} {_fmt_bytes(e.size_bytes):>9s}  "
+              f"{_fmt_age(now - e.last_used_unix_s):>12s}  {e.what}")
+    kinds = sorted({e.kind for e in entries})
+    for k in kinds:
+        sub = [e for e in entries if e.kind == k]
+        print(f"{k}: {len(sub)} entries, {_fmt_bytes(sum(e.size_bytes for e in sub))}")
+    print(f"total: {len(entries)} entries, {_fmt_bytes(sum(e.size_bytes for e in entries))}")
+    return 0
+
+
+def _cmd_cache_prune(args: argparse.Namespace) -> int:
+    from .cache import remove_entry, select_prunable
+
+    if args.unused_days is None and args.max_size_gb is None:
+        raise TravlibError("say what to prune: --unused-days D and/or --max-size GB")
+    _, entries = _cache_entries(args)
+    chosen = select_prunable(
+        entries, unused_for_s=None if args.unused_days is None else args.unused_days * 86400.0,
+        max_total_bytes=None if args.max_size_gb is None else int(args.max_size_gb * 1e9))
+    verb = "would remove" if args.dry_run else "removed"
+    for e in chosen:
+        if not args.dry_run:
+            remove_entry(e)
+        print(f"{verb} {e.kind}/{e.key} ({_fmt_bytes(e.size_bytes)}) {e.what}")
+    freed = sum(e.size_bytes for e in chosen)
+    print(f"{verb} {len(chosen)} of {len(entries)} entries, {_fmt_bytes(freed)}; "
+          f"{_fmt_bytes(sum(e.size_bytes for e in entries) - freed)} left", file=sys.stderr)
+    return 0
+
+
 def _cmd_serve_book(args: argparse.Namespace) -> int:
     from .viewer import serve_book
 
@@ -80,7 +152,7 @@ def _cmd_serve_book(args: argparse.Namespace) -> int:
 
 
 def register(subparsers) -> None:
-    """Add the foundation commands: ``terrain``, ``info``, ``maps``, ``serve-book``."""
+    """Add the foundation commands: ``terrain``, ``info``, ``maps``, ``cache``, ``serve-book``."""
     p = subparsers.add_parser("terrain", help="write a named set of procedural terrains as GeoTIFFs",
                               description="Generate the procedural terrains of a named set and write "
                                           "one GeoTIFF per terrain.")
@@ -99,6 +171,28 @@ def register(subparsers) -> None:
 
     p = subparsers.add_parser("maps", help="list the registered real maps")
     p.set_defaults(func=_cmd_maps)
+
+    p = subparsers.add_parser("cache", help="list or prune the cache of datasets, models and maps",
+                              description="The cache ($TRAVLIB_CACHE, else ~/.cache/travlib) holds every "
+                                          "dataset, model and map built, keyed by its config hash; an entry "
+                                          "deleted is built again when next needed.")
+    csub = p.add_subparsers(title="actions", metavar="ACTION")
+    c = csub.add_parser("list", help="every entry with its size, last use and description")
+    c.add_argument("--kind", action="append", metavar="KIND",
+                   help="only this kind (dataset, model, traversability_maps, ...); repeatable")
+    c.add_argument("--json", action="store_true", help="print one line of JSON")
+    c.set_defaults(func=_cmd_cache_list)
+    c = csub.add_parser("prune", help="delete entries by age or down to a size, least recently used first",
+                        description="Delete entries not used for D days and/or least recently used "
+                                    "entries until the cache is at most GB. Do not prune while a "
+                                    "build runs: its partial entry may be among them.")
+    c.add_argument("--unused-days", type=float, metavar="D", help="delete entries not used for D days")
+    c.add_argument("--max-size-gb", "--max-size", type=float, metavar="GB",
+                   help="then delete the least recently used entries until the rest total at most GB")
+    c.add_argument("--kind", action="append", metavar="KIND", help="only entries of this kind; repeatable")
+    c.add_argument("--dry-run", action="store_true", help="print what would be deleted, delete nothing")
+    c.set_defaults(func=_cmd_cache_prune)
+    p.set_defaults(func=_cmd_cache_list, kind=None, json=False)
 
     p = subparsers.add_parser("serve-book", help="serve the built book with a local Rerun web viewer",
                               description="Serve _build/html and the Rerun web viewer bundled with "

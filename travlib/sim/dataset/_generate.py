@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ...cache import describe, entry_path, write_json
+from ...cache import describe, entry_path, mark_used, write_json
 from ...config import config_hash
 from ...errors import TravlibError
 from ._runs import _DaskRunner, _PoolRunner, _simulate, label_run
@@ -74,6 +74,7 @@ def generate_dataset(spec: DatasetSpec, out_dir, workers: int | None = None, sch
     t_start = time.perf_counter()
     folder = Path(out_dir).expanduser()
     if (folder / META).exists():
+        mark_used(folder)
         return load_dataset(folder, spec)
     started = _check_folder(folder, spec)
     terrains = spec_terrains(spec)

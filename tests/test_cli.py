@@ -90,3 +90,10 @@ def test_cache_list_and_prune(tmp_path, monkeypatch):
     assert "would remove model/" in dry.stdout and folder.exists()
     travlib("cache", "prune", "--unused-days", "0")
     assert not folder.exists() and json.loads(travlib("cache", "list", "--json").stdout)["entries"] == []
+
+
+def test_a_closed_pipe_is_no_traceback():
+    """``travlib maps | head -0``: the reader is gone before the command writes."""
+    proc = subprocess.run(f"{sys.executable} -m travlib maps | head -c 0", shell=True, capture_output=True,
+                          text=True, timeout=300)
+    assert "Traceback" not in proc.stderr and "BrokenPipe" not in proc.stderr

@@ -227,6 +227,12 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("travlib: interrupted (work written so far is kept)", file=sys.stderr)
         return 130
+    except BrokenPipeError:
+        # the reader went away (``travlib cache list | head``): stop quietly, as Unix tools do
+        import os
+
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 1
 
 
 if __name__ == "__main__":

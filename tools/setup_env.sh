@@ -20,8 +20,9 @@ mkdir -p "$VENV"
 # The environment takes about 3 GB; pip also unpacks wheels under TMPDIR. Say so before pip
 # fails half-way with "No space left on device".
 need_mb=3500
+tmpdir=${TMPDIR:-/tmp}
 free_mb() { df -Pm "$1" 2>/dev/null | awk 'NR==2 {print $4}'; }
-for where in "$VENV" "${TMPDIR:-/tmp}"; do
+for where in "$VENV" "$tmpdir"; do
   have=$(free_mb "$where")
   if [ -n "$have" ] && [ "$have" -lt "$need_mb" ]; then
     echo "setup: warning: only $have MB free under $where; the environment needs about $need_mb MB" >&2
@@ -40,7 +41,7 @@ die() {
   quiet
   if [[ $out == *"No space left on device"* ]]; then
     echo "setup: out of disk space while installing into $VENV ($(free_mb "$VENV") MB free there," \
-      "$(free_mb "${TMPDIR:-/tmp}") MB under ${TMPDIR:-/tmp}); free about $need_mb MB and run again" >&2
+      "$(free_mb "$tmpdir") MB under $tmpdir); free about $need_mb MB and run again" >&2
   else
     echo "setup: pip failed (its errors are above)" >&2
   fi

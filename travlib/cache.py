@@ -197,7 +197,7 @@ def _describe_meta(meta: dict) -> str:
 
 def _scan(folder: Path) -> tuple[int, float]:
     """Total size [bytes] and newest mtime [unix s] of the files under ``folder``."""
-    size, newest = 0, 0.0
+    size, newest = 0, folder.stat().st_mtime
     for dirpath, _, files in os.walk(folder):
         for name in files:
             with contextlib.suppress(OSError):
@@ -207,25 +207,26 @@ def _scan(folder: Path) -> tuple[int, float]:
     return size, newest
 
 
+def _entry(kind: str, folder: Path) -> CacheEntry:
+    size, newest = _scan(folder)
+    meta_file = folder / META
+    if folder.name.startswith(".") or not meta_file.exists():
+        return CacheEntry(kind, folder.name, folder, size, newest, complete=False, what="(incomplete)")
+    what = ""
+    with contextlib.suppress(OSError, ValueError):
+        what = _describe_meta(json.loads(meta_file.read_text()))
+    return CacheEntry(kind, folder.name, folder, size, last_used_unix_s=meta_file.stat().st_mtime,
+                      complete=True, what=what)
+
+
 def list_entries(root: Path | None = None) -> list[CacheEntry]:
     """Every entry of the cache at ``root`` (default :func:`cache_root`), by kind then key."""
     root = Path(root) if root is not None else cache_root()
-    out = []
-    for kind_dir in sorted(p for p in root.iterdir() if p.is_dir()) if root.exists() else []:
-        for folder in sorted(p for p in kind_dir.iterdir() if p.is_dir()):
-            size, newest = _scan(folder)
-            meta_file = folder / META
-            complete = meta_file.exists() and not folder.name.startswith(".")
-            what = ""
-            if complete:
-                with contextlib.suppress(OSError, ValueError):
-                    what = _describe_meta(json.loads(meta_file.read_text()))
-                with contextlib.suppress(OSError):
-                    newest = meta_file.stat().st_mtime
-            out.append(CacheEntry(kind=kind_dir.name, key=folder.name, path=folder, size_bytes=size,
-                                  last_used_unix_s=newest or folder.stat().st_mtime,
-                                  complete=complete, what=what or ("(incomplete)" if not complete else "")))
-    return out
+    if not root.exists():
+        return []
+    return [_entry(kind_dir.name, folder)
+            for kind_dir in sorted(p for p in root.iterdir() if p.is_dir())
+            for folder in sorted(p for p in kind_dir.iterdir() if p.is_dir())]
 
 
 def select_prunable(entries: list[CacheEntry], unused_for_s: float | None = None,
@@ -251,7 +252,7 @@ def select_prunable(entries: list[CacheEntry], unused_for_s: float | None = None
     by_age = sorted(entries, key=lambda e: e.last_used_unix_s)
     chosen = [e for e in by_age if unused_for_s is not None and now - e.last_used_unix_s > unused_for_s]
     if max_total_bytes is not None:
-        kept = [e for e in by_age if e not in chosen]
+        kept = by_age[len(chosen):]                    # by_age is oldest first, and so is chosen
         total = sum(e.size_bytes for e in kept)
         for e in kept:
             if total <= max_total_bytes:

@@ -73,12 +73,14 @@ def _cmd_maps(args: argparse.Namespace) -> int:
     return 0
 
 
-def _fmt_bytes(n: int) -> str:
-    for unit in ("B", "KB", "MB", "GB"):
-        if n < 1000 or unit == "GB":
-            return f"{n:.0f} {unit}" if unit == "B" else f"{n:.1f} {unit}"
+def _fmt_bytes(n: float) -> str:
+    if n < 1000:
+        return f"{n:.0f} B"
+    for unit in ("KB", "MB"):
         n /= 1000
-    return f"{n:.1f} GB"
+        if n < 1000:
+            return f"{n:.1f} {unit}"
+    return f"{n / 1000:.1f} GB"
 
 
 def _fmt_age(seconds: float) -> str:
@@ -176,20 +178,21 @@ def register(subparsers) -> None:
                               description="The cache ($TRAVLIB_CACHE, else ~/.cache/travlib) holds every "
                                           "dataset, model and map built, keyed by its config hash; an entry "
                                           "deleted is built again when next needed.")
+    kind = argparse.ArgumentParser(add_help=False)
+    kind.add_argument("--kind", action="append", metavar="KIND",
+                      help="only entries of this kind (dataset, model, traversability_maps, ...); repeatable")
     csub = p.add_subparsers(title="actions", metavar="ACTION")
-    c = csub.add_parser("list", help="every entry with its size, last use and description")
-    c.add_argument("--kind", action="append", metavar="KIND",
-                   help="only this kind (dataset, model, traversability_maps, ...); repeatable")
+    c = csub.add_parser("list", parents=[kind], help="every entry with its size, last use and description")
     c.add_argument("--json", action="store_true", help="print one line of JSON")
     c.set_defaults(func=_cmd_cache_list)
-    c = csub.add_parser("prune", help="delete entries by age or down to a size, least recently used first",
+    c = csub.add_parser("prune", parents=[kind],
+                        help="delete entries by age or down to a size, least recently used first",
                         description="Delete entries not used for D days and/or least recently used "
                                     "entries until the cache is at most GB. Do not prune while a "
                                     "build runs: its partial entry may be among them.")
     c.add_argument("--unused-days", type=float, metavar="D", help="delete entries not used for D days")
     c.add_argument("--max-size-gb", "--max-size", type=float, metavar="GB",
                    help="then delete the least recently used entries until the rest total at most GB")
-    c.add_argument("--kind", action="append", metavar="KIND", help="only entries of this kind; repeatable")
     c.add_argument("--dry-run", action="store_true", help="print what would be deleted, delete nothing")
     c.set_defaults(func=_cmd_cache_prune)
     p.set_defaults(func=_cmd_cache_list, kind=None, json=False)

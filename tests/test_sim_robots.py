@@ -1,4 +1,4 @@
-"""The robot registry and the shipped P3-AT-like URDFs."""
+"""The robot registry, robot files and the generated URDFs."""
 
 from __future__ import annotations
 
@@ -7,6 +7,7 @@ import dataclasses
 import numpy as np
 import pytest
 
+import travlib.cli as cli
 from travlib.errors import TravlibError
 from travlib.heightmap import Heightmap
 from travlib.sim import (
@@ -18,9 +19,12 @@ from travlib.sim import (
     Simulator,
     Terrain,
     get_robot,
+    load_robot_file,
+    robot_urdf,
+    save_robot_file,
     simulate_run,
+    urdf_path,
 )
-from travlib.sim.robots import urdf_path
 
 
 def test_registry_lookup_and_unknown_names():
@@ -35,26 +39,27 @@ def test_registry_lookup_and_unknown_names():
         spec.mass_kg = 1.0
 
 
-def test_p3at_parameters_follow_the_public_spec():
+def test_p3at_follows_the_papers_gazebo_model():
+    """Size from the paper and datasheet; tyres as the authors simulated them (8.5 cm x 5 cm)."""
     s = get_robot("p3at")
-    assert s.mass_kg == 12.0                                   # datasheet
-    assert s.wheel_radius_m * 2 == pytest.approx(0.215)        # 21.5 cm tyres
-    assert (s.length_m, s.width_m, s.height_m) == pytest.approx((0.50, 0.49, 0.29), abs=0.005)  # paper
+    assert s.mass_kg == 12.0                                              # datasheet
+    assert (s.wheel_radius_m, s.wheel_width_m) == (0.085, 0.05)          # authors' Gazebo collision tyres
+    assert s.length_m == pytest.approx(0.50) and s.width_m == pytest.approx(s.track_width_m + s.wheel_width_m)
     assert s.track_width_m == pytest.approx(0.394) and s.wheelbase_m == pytest.approx(0.268)
-    assert set(s.wheel_shapes) == set(WHEEL_SHAPES)
-    with pytest.raises(TravlibError, match="no URDF"):
-        s.urdf_resource("hexagon")
+    assert s.base_height_m - s.wheel_radius_m == pytest.approx(0.0525)    # axles 5.25 cm below the centre
+    assert "pioneer3at.urdf.xacro" in s.sources
 
 
 @pytest.mark.parametrize("wheel_shape", WHEEL_SHAPES)
-def test_urdf_loads_with_the_spec_geometry(wheel_shape):
-    """The URDF (read through importlib.resources) has the spec's mass, size, wheels and rest height."""
+def test_generated_urdf_loads_with_the_spec_geometry(wheel_shape):
+    """The generated URDF has the spec's mass, size, wheels and rest height."""
     spec = get_robot("p3at")
+    assert "<robot" in robot_urdf(spec, wheel_shape)
     with urdf_path(spec, wheel_shape) as path:
-        assert path.endswith(spec.urdf_resource(wheel_shape))
+        assert path.endswith(".urdf")
     hm = Heightmap(np.zeros((80, 80)), 0.02)
     with Simulator() as sim:
-        physics = PhysicsConfig(wheel_shape=wheel_shape, crop=False)
+        physics = PhysicsConfig(wheel_shape=wheel_shape, crop=False, ground_roughness_m=0.0)
         sim.reset(physics)
         Terrain(sim, hm, physics)
         robot = sim.add_robot(spec, (0.8, 0.8, spec.base_height_m + 0.01), 0.0, wheel_shape)
@@ -87,9 +92,77 @@ def test_a_second_robot_by_config_alone(monkeypatch):
     x = (np.arange(200) + 0.5) * 0.02
     z[:, x > 2.3] = 0.03                                         # a 3 cm step
     hm = Heightmap(z, 0.02)
-    base = RunConfig(max_duration_s=12.0)
+    base = RunConfig(max_duration_s=16.0)
     strong = simulate_run(hm, (1.2, 1.0, 0.0), base)
     weak_run = simulate_run(hm, (1.2, 1.0, 0.0), dataclasses.replace(base, robot="p3at_weak"))
     assert weak_run.robot == "p3at_weak"
     assert strong.poses["x_m"].iloc[-1] > 2.9                   # over the step
     assert weak_run.end_reason == "timeout" and weak_run.poses["x_m"].iloc[-1] < 2.3
+
+
+# ---------------------------------------------------------------- robot files
+def test_robot_file_round_trip_toml_and_yaml(tmp_path):
+    spec = dataclasses.replace(get_robot("p3at"), name="light", mass_kg=10.0, max_wheel_torque_nm=2.0)
+    path = save_robot_file(spec, tmp_path / "light.toml", physics={"ground_roughness_m": 0.002}, base="p3at")
+    text = path.read_text()
+    assert 'base = "p3at"' in text and "mass_kg = 10.0" in text and "track_width_m" not in text
+    back, physics = load_robot_file(path)
+    assert back == spec and physics == {"ground_roughness_m": 0.002}
+    (tmp_path / "light.yaml").write_text("base: p3at\nname: yl\nwheel_friction: 0.9\nphysics:\n  crop: false\n")
+    y, yp = load_robot_file(tmp_path / "light.yaml")
+    assert y.name == "yl" and y.wheel_friction == 0.9 and yp == {"crop": False}
+    assert get_robot(str(path)) == spec                           # a file name is a robot too
+    assert RunConfig(robot=str(path)).robot == spec               # ... and a config holds its values
+
+
+@pytest.mark.parametrize("text, message", [
+    ('base = "p3at"\nwings = 2\n', "unknown key wings"),
+    ('name = "x"\nmass_kg = 3.0\n', "missing base_height_m"),
+    ('base = "p4at"\n', "base 'p4at' is not a registered robot"),
+    ('base = "p3at"\nurdf = "nowhere.urdf"\n', "nowhere.urdf does not exist"),
+    ('base = "p3at"\nmass_kg = -1.0\n', "mass_kg must be a positive number"),
+    ('base = "p3at"\n[physics]\nwarp = 9\n', "unknown [physics] key warp"),
+    ('base = "p3at"\nmass_kg = \n', "cannot read robot file"),
+])
+def test_bad_robot_files_are_one_clear_error(tmp_path, text, message):
+    path = tmp_path / "bad.toml"
+    path.write_text(text)
+    with pytest.raises(TravlibError, match=message.replace("[", r"\[").replace("]", r"\]")):
+        load_robot_file(path)
+
+
+def test_a_robot_whose_urdf_cannot_be_simulated_is_one_line_exit_2(tmp_path, capsys):
+    hm = Heightmap(np.zeros((100, 100)), 0.02)
+    np.save(tmp_path / "flat.npy", np.zeros((100, 100)))
+    (tmp_path / "broken.urdf").write_text("<robot name='x'><link name='base_link'></robot>")
+    (tmp_path / "nowheels.urdf").write_text(
+        '<?xml version="1.0"?><robot name="x"><link name="base_link"><inertial><mass value="1"/>'
+        '<inertia ixx="1" ixy="0" ixz="0" iyy="1" iyz="0" izz="1"/></inertial></link></robot>')
+    for name, urdf, message in (("broken", "broken.urdf", "pybullet cannot load its URDF"),
+                                ("nowheels", "nowheels.urdf", "URDF has no joint")):
+        robot = tmp_path / f"{name}.toml"
+        robot.write_text(f'base = "p3at"\nname = "{name}"\nurdf = "{urdf}"\n')
+        with pytest.raises(TravlibError, match=message):
+            simulate_run(hm, (1.0, 1.0, 0.0), RunConfig(robot=str(robot), max_duration_s=1.0))
+        rc = cli.main(["simulate", "--set", str(tmp_path / "flat.npy"), "--resolution", "0.02", "--runs", "1",
+                       "--robot", str(robot), "--workers", "1", "--out", str(tmp_path / f"d_{name}"), "--json"])
+        err = capsys.readouterr().err.strip().splitlines()
+        assert rc == 2 and err[-1].startswith("travlib: error:") and message in err[-1]
+
+
+def test_simulate_takes_a_robot_file(tmp_path, capsys):
+    import json
+
+    from travlib.sim.dataset import load_dataset
+
+    np.save(tmp_path / "flat.npy", np.zeros((100, 150)))
+    robot = save_robot_file(dataclasses.replace(get_robot("p3at"), name="slow", max_wheel_torque_nm=1.0),
+                            tmp_path / "slow.toml", physics={"ground_roughness_m": 0.0}, base="p3at")
+    rc = cli.main(["simulate", "--set", str(tmp_path / "flat.npy"), "--resolution", "0.02", "--runs", "2",
+                   "--max-duration", "3", "--robot", str(robot), "--workers", "1", "--out", str(tmp_path / "d"),
+                   "--json"])
+    assert rc == 0 and json.loads(capsys.readouterr().out)["runs"] == 2
+    ds = load_dataset(tmp_path / "d")
+    cfg = ds.meta["config"]
+    assert cfg["robot"] == "slow" and cfg["run"]["robot"]["max_wheel_torque_nm"] == 1.0
+    assert cfg["run"]["physics"]["ground_roughness_m"] == 0.0

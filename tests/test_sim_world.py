@@ -8,7 +8,7 @@ import pytest
 from travlib.errors import TravlibError
 from travlib.heightmap import Heightmap
 from travlib.sim import PhysicsConfig, Simulator, Terrain, get_simulator, terrain_grid
-from travlib.sim.world import UNKNOWN_DEPTH_M
+from travlib.sim.world import UNKNOWN_DEPTH_M, ground_texture_m
 
 RES = 0.02
 FULL = PhysicsConfig(crop=False, heightfield_downsample=1)      # one full-resolution heightfield
@@ -41,6 +41,10 @@ def ray_errors(sim: Simulator, hm: Heightmap, physics: PhysicsConfig, n: int = 4
     for xi, yi in zip(x, y, strict=True):
         terrain.cover(xi, yi, 0.0)
     z_ray = sim.ray_heights(x, y, 50.0, -50.0)
+    if expected is None and physics.ground_roughness_m > 0:          # the map plus its fixed texture
+        texture = ground_texture_m(hm, physics.ground_roughness_m, physics.ground_texture_length_m,
+                                   physics.ground_texture_seed)
+        expected = hm.with_heights(hm.heights_m + texture).height_at
     z_true = hm.height_at(x, y) if expected is None else expected(x, y)
     assert not np.isnan(z_ray).any(), "a ray missed the terrain"
     return z_ray - z_true
@@ -53,6 +57,22 @@ def test_surface_matches_height_at(sim, shape, crop):
     hm = smooth_asymmetric(*shape)
     err = ray_errors(sim, hm, PhysicsConfig(crop=crop, crop_tile_cells=17, heightfield_downsample=1))
     assert np.abs(err).max() < 1e-3
+
+
+def test_ground_texture_is_fixed_per_map_and_of_the_stated_size():
+    """The texture: the stated standard deviation and correlation, the same for the same heights,
+    another for another seed or another map; patches do not see it (it is added in pybullet only)."""
+    hm = smooth_asymmetric(150, 150)
+    a = ground_texture_m(hm, 0.004, 0.04)
+    assert a.std() == pytest.approx(0.004, rel=1e-3) and not a.flags.writeable
+    assert np.array_equal(a, ground_texture_m(Heightmap(np.array(hm.heights_m), RES), 0.004, 0.04))
+    assert not np.allclose(a, ground_texture_m(hm, 0.004, 0.04, seed=1))
+    assert not np.allclose(a, ground_texture_m(smooth_asymmetric(150, 150, offset_m=0.5), 0.004, 0.04))
+    lag = 2                                                   # 4 cm: neighbours are strongly correlated
+    assert np.corrcoef(a[:, :-lag].ravel(), a[:, lag:].ravel())[0, 1] > 0.5
+    plain = terrain_grid(hm, None, 1)
+    rough = terrain_grid(hm, None, 1, roughness_m=0.004)
+    assert np.allclose(rough.heights_m - plain.heights_m, a, atol=1e-6)
 
 
 def test_flip_or_transpose_would_be_caught(sim):
@@ -77,7 +97,7 @@ def test_downsampled_surface_matches_its_grid(sim):
     terrain = Terrain(sim, hm, physics)
     for xi, yi in zip(x, y, strict=True):
         terrain.cover(xi, yi, 0.0)
-    err = sim.ray_heights(x, y, 50.0, -50.0) - grid.height_at(x, y)
+    err = sim.ray_heights(x, y, 50.0, -50.0) - terrain.grid.height_at(x, y)   # the grid given to pybullet
     assert np.abs(err).max() < 1e-3
     # coarse vertices are the map's own cell centres
     assert np.array_equal(grid.heights_m, hm.heights_m[::3, ::3][:grid.shape[0], :grid.shape[1]])

@@ -51,7 +51,9 @@ class Profile:
         the epoch of the paper's public code (100 batches of 150).
     plan_checks : int
         Planned paths executed in simulation to check their predicted probability
-        (:func:`travlib.plan.check_plans`, chapter 7).
+        (:func:`travlib.plan.check_plans`, chapter 8).
+    replay_runs_per_terrain : int or None
+        Recorded runs of each terrain replayed in chapter 4 (``None``: all of them).
     """
 
     name: str
@@ -65,6 +67,7 @@ class Profile:
     cnn_epochs: int = 10
     cnn_samples_per_epoch: int | None = None
     plan_checks: int = 240
+    replay_runs_per_terrain: int | None = None
 
     def scaled(self, **changes) -> Profile:
         """A copy with some fields overridden."""
@@ -74,7 +77,7 @@ class Profile:
 PROFILES: dict[str, Profile] = {
     "smoke": Profile("smoke", training_terrains=4, evaluation_terrains=2, training_samples=1_500,
                      evaluation_samples=600, real_samples=300, turn_runs=8, workers=1,
-                     cnn_epochs=2, cnn_samples_per_epoch=1_024, plan_checks=6),
+                     cnn_epochs=2, cnn_samples_per_epoch=1_024, plan_checks=6, replay_runs_per_terrain=2),
     "default": Profile("default", training_terrains=30, evaluation_terrains=10, training_samples=150_000,
                        evaluation_samples=50_000, real_samples=5_000, turn_runs=1_000,
                        cnn_epochs=12, cnn_samples_per_epoch=15_000),

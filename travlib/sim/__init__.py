@@ -3,7 +3,8 @@
 Public API
 ----------
 Robots (:mod:`travlib.sim.robots`)
-    :class:`RobotSpec`, :data:`ROBOTS`, :func:`get_robot`.
+    :class:`RobotSpec`, :data:`ROBOTS`, :func:`get_robot`, :func:`load_robot_file`,
+    :func:`save_robot_file`; URDFs (:mod:`travlib.sim.urdf`): :func:`robot_urdf`, :func:`urdf_path`.
 World (:mod:`travlib.sim.world`)
     :class:`PhysicsConfig` (production defaults, ``PhysicsConfig.reference()``),
     :class:`Simulator`, :func:`get_simulator`, :class:`Terrain`, :func:`terrain_grid`, :class:`TerrainGrid`.
@@ -19,7 +20,8 @@ from . import _quiet  # noqa: F401  (imports pybullet once, without its C-level 
 
 # Names are imported on first use (PEP 562): ``travlib --help`` needs none of them.
 _EXPORTS = {
-    "robots": ("ROBOTS", "WHEEL_SHAPES", "RobotSpec", "get_robot"),
+    "robots": ("ROBOTS", "WHEEL_SHAPES", "RobotSpec", "get_robot", "load_robot_file", "save_robot_file"),
+    "urdf": ("robot_urdf", "urdf_path"),
     "run": ("END_REASONS", "EXCLUDED_REASONS", "FAILURE_REASONS", "MODES", "POSE_COLUMNS", "RunConfig",
             "RunResult", "StartPose", "footprint_fit", "forward_progress_m", "is_turnable",
             "sample_start_pose", "simulate_run", "turn_window_s", "turned_angle_rad"),

@@ -3,7 +3,7 @@
 ::
 
     travlib simulate --set training|evaluation|MAPNAME|FILE [--resolution M --height-range M]
-                     [--runs N | --samples N] [--turn] [--seed S] [--workers W]
+                     [--runs N | --samples N] [--turn] [--seed S] [--robot NAME|FILE] [--workers W]
                      [--scheduler ADDRESS] --out DIR [--json]
 
 ``--set`` names a procedural terrain set, a real dataset (``quarry``, ``sullens``,
@@ -50,7 +50,7 @@ def _stdout_to_stderr():
 
 def spec_from_args(args: argparse.Namespace):
     """The :class:`~travlib.sim.dataset.DatasetSpec` a ``simulate`` command line asks for."""
-    from ..maps import REAL_MAPS
+    from ..maps import registered_map
     from ..profiles import current_profile
     from .dataset import DATASET_SEEDS, MAP_GROUPS, TERRAIN_SETS, DatasetSpec, dataset_spec
 
@@ -62,7 +62,8 @@ def spec_from_args(args: argparse.Namespace):
     elif args.samples is not None:
         size = {"n_runs": None, "target_samples": args.samples}
     name = args.set
-    registered = name in DATASET_SEEDS or name in REAL_MAPS or name in MAP_GROUPS or name in TERRAIN_SETS
+    registered = (name in DATASET_SEEDS or registered_map(name) is not None or name in MAP_GROUPS
+                  or name in TERRAIN_SETS)
     if registered and (args.resolution is not None or args.height_range is not None):
         raise TravlibError(f"{name} has a known scale; --resolution and --height-range are for files")
     if name in DATASET_SEEDS:
@@ -91,6 +92,13 @@ def spec_from_args(args: argparse.Namespace):
         run_changes["max_duration_s"] = args.max_duration
     if args.stuck_exit:
         run_changes["stuck_exit"] = True
+    if getattr(args, "robot", None) is not None:
+        from .robots import robot_from_arg
+
+        robot, physics = robot_from_arg(args.robot)
+        changes["robot"] = robot
+        if physics:
+            run_changes["physics"] = replace(spec.run.physics, **physics)
     if run_changes:
         changes["run"] = replace(spec.run, **run_changes)
     return replace(spec, **changes) if changes else spec
@@ -153,6 +161,8 @@ def register(subparsers) -> None:
                    help="length of a straight run [s of simulated time] (default: the paper's 20 s)")
     p.add_argument("--stuck-exit", action="store_true",
                    help="end a straight run once the robot is stuck (off: the paper's fixed-length runs)")
+    p.add_argument("--robot", metavar="NAME|FILE", default=None,
+                   help="the robot: a registered name (default p3at) or a robot file (.toml/.yaml)")
     p.add_argument("--workers", type=int, metavar="W", default=None,
                    help="local worker processes (default: the profile's)")
     p.add_argument("--scheduler", metavar="ADDRESS", default=None,

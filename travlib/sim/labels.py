@@ -45,7 +45,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import TravlibError
-from .run import RunConfig, forward_progress_m, turn_window_s, turned_angle_rad
+from .run import RunConfig, forward_progress_m, turn_window_s
 
 __all__ = ["LabelConfig", "stop_sites", "traversability_labels", "turnability_labels"]
 
@@ -164,8 +164,9 @@ def stop_sites(x_m, y_m, negative, radius_m: float = LabelConfig().stop_site_rad
 
 
 def turnability_labels(poses, mode: str, config: RunConfig | None = None,
-                       failed: bool = False) -> tuple[np.ndarray, np.ndarray]:
-    """Turnability of the start pose of one turn-in-place run.
+                       failed: bool = False, window_s: float | None = None,
+                       every_s: float | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Turnability of the start pose of one turn-in-place run (and of later poses, with ``every_s``).
 
     Parameters
     ----------
@@ -179,13 +180,19 @@ def turnability_labels(poses, mode: str, config: RunConfig | None = None,
     failed : bool
         The run ended in a flip or a fall: unless it had already turned far enough, its start
         pose is not turnable.
+    window_s : float, optional
+        The turn window [s] (default: :func:`travlib.sim.run.turn_window_s` of ``config``); a
+        recorded run commanded at another rate has its own (:mod:`travlib.recorded`).
+    every_s : float, optional
+        Also label the poses ``every_s`` seconds apart after the first (each by the same rule,
+        from that pose on): a recorded run that kept turning gives one label per window.
 
     Returns
     -------
     turned_rad : numpy.ndarray
-        For the first pose, the rotation in the commanded direction reached at the end of
-        the window [rad] (negative: turned the other way); NaN for every other pose and
-        for a run that ended before the window did.
+        For each labelled pose, the rotation in the commanded direction reached at the end of
+        the window [rad] (negative: turned the other way); NaN for the other poses and for a
+        pose whose window the run did not reach the end of.
     label : numpy.ndarray
         ``turned_rad >= turn_angle_rad`` (bool), False where unlabelled.
     """
@@ -198,12 +205,19 @@ def turnability_labels(poses, mode: str, config: RunConfig | None = None,
     label = np.zeros(n, dtype=bool)
     if n == 0:
         return turned, label
-    window = turn_window_s(config)
+    window = turn_window_s(config) if window_s is None else float(window_s)
     t = np.asarray(poses["t_s"], dtype=np.float64)
     sign = 1.0 if mode == "turn_ccw" else -1.0
-    angle = sign * turned_angle_rad(poses, window)
-    # a run cut short (left the map's margin) is labelled only if it got there already
-    if t[-1] - t[0] >= window - 1.0 / config.sample_rate_hz or angle >= config.turn_angle_rad or failed:
-        turned[0] = angle
-        label[0] = angle >= config.turn_angle_rad
+    starts = [0]
+    if every_s is not None and every_s > 0:
+        starts = list(np.unique(np.searchsorted(t, np.arange(t[0], t[-1], every_s) - 1e-9)))
+    yaw = np.unwrap(np.asarray(poses["yaw_rad"], dtype=np.float64))
+    for i in starts:
+        last = int(np.searchsorted(t, t[i] + window + 1e-9, side="right")) - 1
+        angle = sign * float(yaw[last] - yaw[i])
+        complete = t[-1] - t[i] >= window - 1.0 / config.sample_rate_hz
+        # a run cut short (left the map's margin) is labelled only if it got there already
+        if complete or angle >= config.turn_angle_rad or (failed and i == 0):
+            turned[i] = angle
+            label[i] = angle >= config.turn_angle_rad
     return turned, label

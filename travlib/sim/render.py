@@ -7,7 +7,8 @@ import pybullet
 from pybullet_utils.bullet_client import BulletClient
 
 from ._quiet import quiet_c_output
-from .robots import get_robot, urdf_path
+from .robots import get_robot
+from .urdf import urdf_path
 
 
 def render_robot(robot: str = "p3at", width_px: int = 640, height_px: int = 480,

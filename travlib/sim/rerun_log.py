@@ -15,7 +15,10 @@ Open it with ``rerun recording.rrd``. Layout of the entity tree:
 ``world/<terrain>/run_<id>/robot``
     for the first ``max_robot_runs`` runs, the robot footprint as a :class:`rerun.Boxes3D`
     moved by a :class:`rerun.Transform3D` on the timeline ``sim_time`` (seconds since
-    the start of the run, so all runs play at once), down-sampled to ``pose_rate_hz``.
+    the start of the run, so all runs play at once), down-sampled to ``pose_rate_hz``;
+``world/<terrain>/run_<id>/recorded/path``, ``.../recorded/robot``
+    with ``reference`` (a replay: the recorded runs it follows), the recorded trajectory in
+    blue and its robot in orange, on the same timeline.
 
 Heights and positions are in metres in the frame of :mod:`travlib.heightmap`
 (z up). Only an explicit :class:`rerun.RecordingStream` is used (no global
@@ -34,7 +37,8 @@ from ..heightmap import Heightmap
 __all__ = ["COLORS", "log_batch", "quaternion_xyzw", "terrain_mesh"]
 
 #: RGBA colours of the trajectory pieces.
-COLORS = {"positive": (40, 180, 60, 255), "negative": (220, 40, 40, 255), "unlabelled": (150, 150, 150, 255)}
+COLORS = {"positive": (40, 180, 60, 255), "negative": (220, 40, 40, 255), "unlabelled": (150, 150, 150, 255),
+          "reference": (40, 110, 230, 255), "reference_robot": (235, 140, 30, 255)}
 
 #: Robot footprint (length, width, height) [m] used when the robot is unknown (the P3-AT).
 DEFAULT_ROBOT_SIZE_M = (0.50, 0.49, 0.29)
@@ -106,7 +110,7 @@ def log_batch(path: str | Path, terrains: list[Heightmap], trajectories, pose_cl
               robot_size_m: tuple[float, float, float] = DEFAULT_ROBOT_SIZE_M, mesh_px: int | None = None,
               max_robot_runs: int = 20, pose_rate_hz: float = 5.0, max_path_points: int = 200,
               max_path_runs: int = 2000,
-              recording_id: str | None = None, name: str = "travlib simulation") -> Path:
+              recording_id: str | None = None, name: str = "travlib simulation", reference=None) -> Path:
     """Write a ``.rrd`` recording of a simulation batch.
 
     Parameters
@@ -139,6 +143,9 @@ def log_batch(path: str | Path, terrains: list[Heightmap], trajectories, pose_cl
         Rerun recording id (e.g. the dataset's config hash).
     name : str
         Recording name shown in the viewer.
+    reference : pandas.DataFrame, optional
+        Other poses with the same columns and run ids (a replay's recorded runs), drawn under
+        ``run_<id>/recorded`` (module docstring); ``z_m`` NaN is drawn on the terrain.
 
     Returns
     -------
@@ -171,27 +178,37 @@ def log_batch(path: str | Path, terrains: list[Heightmap], trajectories, pose_cl
             rec.log(f"{base}/mesh", rr.Mesh3D(vertex_positions=verts, triangle_indices=tris,
                                                 vertex_colors=colors), static=True)
 
-        if n:
-            run_ids = np.asarray(trajectories["run_id"])
+        half = np.asarray(robot_size_m, dtype=np.float32) / 2
+        by_name = {hm.name: hm for hm in terrains}
+        for table, kind in ((trajectories, "simulated"), (reference, "recorded")):
+            if table is None or not len(table):
+                continue
+            run_ids = np.asarray(table["run_id"])
             order = np.argsort(run_ids, kind="stable")
-            bounds = np.nonzero(np.diff(run_ids[order]))[0] + 1
-            groups = np.split(order, bounds)
-            half = np.asarray(robot_size_m, dtype=np.float32) / 2
-            cols = {c: np.asarray(trajectories[c]) for c in
+            groups = np.split(order, np.nonzero(np.diff(run_ids[order]))[0] + 1)
+            cols = {c: np.array(table[c], dtype=np.float64) for c in
                     ("t_s", "x_m", "y_m", "z_m", "roll_rad", "pitch_rad", "yaw_rad")}
-            terrain_col = np.asarray(trajectories["terrain"]).astype(str)
+            terrain_col = np.asarray(table["terrain"]).astype(str)
+            if kind == "recorded":
+                z = cols["z_m"]
+                for name in np.unique(terrain_col):
+                    sel = (terrain_col == name) & ~np.isfinite(z)
+                    if name in by_name and sel.any():
+                        z[sel] = by_name[name].height_at(cols["x_m"][sel], cols["y_m"][sel]) + half[2]
+            c_all = cls if kind == "simulated" else np.full(len(table), -1, dtype=np.int8)
             for k, rows in enumerate(groups[:max_path_runs]):
                 rid = int(run_ids[rows[0]])
                 base = f"world/{terrain_col[rows[0]]}/run_{rid:06d}"
-                pts = np.stack([cols["x_m"][rows], cols["y_m"][rows], cols["z_m"][rows]], -1)
-                c = cls[rows]
+                base += "/recorded" if kind == "recorded" else ""
+                pts = np.stack([cols["x_m"][rows], cols["y_m"][rows], np.nan_to_num(cols["z_m"][rows])], -1)
+                c = c_all[rows]
                 step = max(1, int(np.ceil(len(rows) / max_path_points)))
                 keep = np.unique(np.concatenate([np.arange(0, len(rows), step), [len(rows) - 1]]))
                 strips, colors = [], []
                 for piece, pc in _pieces(pts[keep].astype(np.float32), c[keep]):
                     if len(piece) >= 2:
                         strips.append(piece)
-                        colors.append(palette[pc + 1])
+                        colors.append(palette[pc + 1] if kind == "simulated" else COLORS["reference"])
                 if strips:
                     rec.log(f"{base}/path", rr.LineStrips3D(strips, colors=colors, radii=0.01), static=True)
                 if k < max_robot_runs:
@@ -199,13 +216,15 @@ def log_batch(path: str | Path, terrains: list[Heightmap], trajectories, pose_cl
                     dt = 1.0 / pose_rate_hz
                     sel = np.unique(np.searchsorted(t, np.arange(t[0], t[-1] + 1e-9, dt)).clip(0, len(t) - 1))
                     r = rows[sel]
+                    colour = (70, 110, 200, 255) if kind == "simulated" else COLORS["reference_robot"]
                     rec.log(f"{base}/robot", rr.Boxes3D(half_sizes=[half], centers=[[0, 0, 0]],
-                                                        colors=[(70, 110, 200, 255)]), static=True)
+                                                        colors=[colour]), static=True)
                     rec.send_columns(
                         f"{base}/robot",
                         indexes=[rr.TimeColumn("sim_time", duration=t[sel] - t[0])],
                         columns=rr.Transform3D.columns(
-                            translation=np.stack([cols["x_m"][r], cols["y_m"][r], cols["z_m"][r]], -1),
+                            translation=np.stack([cols["x_m"][r], cols["y_m"][r],
+                                                  np.nan_to_num(cols["z_m"][r])], -1),
                             quaternion=quaternion_xyzw(cols["roll_rad"][r], cols["pitch_rad"][r],
                                                        cols["yaw_rad"][r])))
         rec.flush()

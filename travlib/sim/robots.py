@@ -1,60 +1,79 @@
-"""Robot models: the :class:`RobotSpec` registry and the shipped URDF files.
+"""Robot models: the :class:`RobotSpec` registry, robot files and the robots' URDFs.
 
-A robot is chosen by name from :data:`ROBOTS`; adding one means adding a URDF
-under ``travlib/sim/robots/`` and a :class:`RobotSpec` entry, no code. URDF
-files are read through :mod:`importlib.resources`, never from the working
-directory.
+A robot is chosen by name from :data:`ROBOTS`, or given as a **robot file** (TOML or
+YAML, :func:`load_robot_file`): a serialised :class:`RobotSpec` that may start from a
+registered robot and change a few values, name its own URDF, and set physics options
+for its runs. Every command that simulates takes ``--robot NAME|FILE``.
+
+The URDF a robot is simulated with is its own file (``urdf_file``) or, by default, one
+travlib writes from the spec's dimensions (:mod:`travlib.sim.urdf`: a four-wheel
+skid-steer with a box chassis), so that fitting a wheel's size or the chassis' height
+is a change of numbers, not of files.
 
 Robot frame: ``x`` forward, ``y`` to the left, ``z`` up; the base link's origin
-(which is also its centre of mass) is the chassis centre, midway between the
-axles. A robot with yaw 0 in the world faces the world's ``+x``
-(see :mod:`travlib.heightmap` for the world frame).
+(which is also its centre of mass) is the chassis centre, midway between the axles.
+A robot with yaw 0 in the world faces the world's ``+x`` (see :mod:`travlib.heightmap`
+for the world frame).
+
+Robot file format (TOML shown; YAML has the same keys)::
+
+    # travlib robot file: lengths [m], masses [kg], torques [N m], speeds [rad/s]
+    name = "p3at-light"
+    base = "p3at"                 # optional: start from a registered robot
+    mass_kg = 10.0                # any RobotSpec field overrides the base's value
+    max_wheel_torque_nm = 2.0
+    # urdf = "my_robot.urdf"      # optional, relative to this file; default: generated
+    [physics]                     # optional: PhysicsConfig fields for this robot's runs
+    ground_roughness_m = 0.004
+
+Without ``base`` every field without a default must be given. An unknown key, a missing
+field or a value of the wrong type is one :class:`~travlib.errors.TravlibError`.
 """
 
 from __future__ import annotations
 
-import contextlib
+import dataclasses
+import hashlib
 import math
-from collections.abc import Iterator
 from dataclasses import dataclass
-from importlib import resources
+from pathlib import Path
+
+import numpy as np
 
 from ..errors import TravlibError
 
-#: Package and folder holding the URDF files (``travlib/sim/robots/``).
-URDF_PACKAGE = "travlib.sim"
-URDF_FOLDER = "robots"
-
-#: Wheel collision shapes a robot may offer (see ``RobotSpec.urdf_by_wheel_shape``).
+#: Wheel collision shapes a generated URDF may use (:mod:`travlib.sim.urdf`).
 WHEEL_SHAPES = ("cylinder", "sphere_ring")
+
+#: File suffixes read as robot files.
+ROBOT_FILE_SUFFIXES = (".toml", ".yaml", ".yml")
 
 
 @dataclass(frozen=True)
 class RobotSpec:
-    """Geometry, drive and the URDF resources of one skid-steer robot.
+    """Geometry, drive, tyres and URDF of one skid-steer robot.
 
     Parameters
     ----------
     name : str
-        Registry key, e.g. ``"p3at"``.
-    urdf_by_wheel_shape : tuple of (str, str)
-        ``(wheel_shape, resource)`` pairs: the URDF file (inside
-        ``travlib/sim/robots/``) to load for each wheel collision shape in
-        :data:`WHEEL_SHAPES`; the robots are otherwise identical.
+        Registry key or the robot file's name, e.g. ``"p3at"``.
     description : str
         One line on what the model follows.
     mass_kg : float
-        Total mass [kg] (chassis plus wheels, as in the URDF).
+        Total mass [kg] (chassis plus wheels).
     length_m, width_m, height_m : float
-        Overall size [m] along the robot's x, y, z (footprint and height).
+        Overall size [m] along the robot's x, y, z (footprint and height; the width
+        spans the outer faces of the wheels, the height the top of the chassis).
     wheel_radius_m, wheel_width_m : float
-        Tyre radius and width [m].
+        Radius and width of the simulated tyre [m] (its collision shape; the drive
+        commands ``speed / wheel_radius_m``).
     track_width_m : float
         Lateral distance between the left and right wheel centres [m].
     wheelbase_m : float
         Longitudinal distance between the front and rear axles [m].
     base_height_m : float
-        Height of the base origin above flat ground when the robot rests on it [m].
+        Height of the base origin (the centre of mass) above flat ground when the robot
+        rests on it [m].
     ground_clearance_m : float
         Height of the chassis underside above flat ground [m].
     max_wheel_torque_nm : float
@@ -62,20 +81,36 @@ class RobotSpec:
     max_wheel_speed_radps : float
         Wheel speed limit [rad/s]; commands above it are refused.
     wheel_friction : float
-        Coulomb friction coefficient of the tyres (pybullet combines it with
-        the ground's by multiplication; travlib's ground has 1.0).
+        Coulomb friction coefficient of the tyres (pybullet combines it with the
+        ground's by multiplication; travlib's ground has 1.0).
     wheel_lateral_friction_ratio : float
-        Friction along the axle relative to ``wheel_friction`` (Bullet's
-        anisotropic friction in the wheel frame): real tyres skid sideways more
-        easily than they slip along their rolling direction, which is what lets
-        a skid-steer robot turn.
+        Friction along the axle relative to ``wheel_friction`` (Bullet's anisotropic
+        friction in the wheel frame): real tyres skid sideways more easily than they
+        slip along their rolling direction, which is what lets a skid-steer robot turn.
     left_wheel_joints, right_wheel_joints : tuple of str
-        URDF joint names of the wheels on each side; positive joint velocity
-        drives the robot forward.
+        URDF joint names of the wheels on each side; positive joint velocity drives the
+        robot forward.
+    body_width_m : float
+        Width of the chassis body between the wheels [m] (generated URDF).
+    plate_width_m : float
+        Width of the top plate above the wheels [m] (generated URDF).
+    wheel_mass_kg : float
+        Mass of one wheel [kg] (generated URDF; the chassis has the rest).
+    chassis_friction : float
+        Friction coefficient of the chassis where it scrapes the ground.
+    wheel_contact_stiffness_npm, wheel_contact_damping_nspm : float or None
+        A compliant tyre-ground contact (Bullet's contact stiffness [N/m] and damping
+        [N s/m]); ``None``: Bullet's rigid contact.
+    urdf_file : str or None
+        Absolute path of the robot's own URDF; ``None``: generated from the dimensions
+        (:func:`travlib.sim.urdf.robot_urdf`).
+    urdf_sha256 : str or None
+        Digest of ``urdf_file`` when it was read (so that a cache key sees an edit).
+    sources : str
+        Where the figures come from (free text, kept in dataset and model metadata).
     """
 
     name: str
-    urdf_by_wheel_shape: tuple[tuple[str, str], ...]
     description: str
     mass_kg: float
     length_m: float
@@ -91,115 +126,330 @@ class RobotSpec:
     max_wheel_speed_radps: float
     wheel_friction: float
     wheel_lateral_friction_ratio: float
-    left_wheel_joints: tuple[str, ...]
-    right_wheel_joints: tuple[str, ...]
+    left_wheel_joints: tuple[str, ...] = ("front_left_wheel_joint", "rear_left_wheel_joint")
+    right_wheel_joints: tuple[str, ...] = ("front_right_wheel_joint", "rear_right_wheel_joint")
+    body_width_m: float = 0.27
+    plate_width_m: float = 0.38
+    wheel_mass_kg: float = 0.5
+    chassis_friction: float = 0.5
+    wheel_contact_stiffness_npm: float | None = None
+    wheel_contact_damping_nspm: float | None = None
+    urdf_file: str | None = None
+    urdf_sha256: str | None = None
+    sources: str = ""
 
-    @property
-    def wheel_shapes(self) -> tuple[str, ...]:
-        """Wheel collision shapes this robot ships a URDF for."""
-        return tuple(shape for shape, _ in self.urdf_by_wheel_shape)
+    def __post_init__(self) -> None:
+        for f in ("left_wheel_joints", "right_wheel_joints"):
+            v = getattr(self, f)
+            if isinstance(v, (list, str)):
+                object.__setattr__(self, f, (v,) if isinstance(v, str) else tuple(v))
+        positive = ("mass_kg", "length_m", "width_m", "height_m", "wheel_radius_m", "wheel_width_m",
+                    "track_width_m", "wheelbase_m", "base_height_m", "max_wheel_torque_nm",
+                    "max_wheel_speed_radps", "wheel_friction", "wheel_lateral_friction_ratio",
+                    "body_width_m", "plate_width_m", "wheel_mass_kg")
+        for f in positive:
+            v = getattr(self, f)
+            if not isinstance(v, (int, float)) or isinstance(v, bool) or not (v > 0 and math.isfinite(v)):
+                raise TravlibError(f"robot {self.name!r}: {f} must be a positive number, got {v!r}")
+        for f in ("ground_clearance_m", "chassis_friction"):
+            v = getattr(self, f)
+            if not isinstance(v, (int, float)) or not (v >= 0 and math.isfinite(v)):
+                raise TravlibError(f"robot {self.name!r}: {f} must be a number >= 0, got {v!r}")
+        for f in ("wheel_contact_stiffness_npm", "wheel_contact_damping_nspm"):
+            v = getattr(self, f)
+            if v is not None and not (isinstance(v, (int, float)) and v > 0 and math.isfinite(v)):
+                raise TravlibError(f"robot {self.name!r}: {f} must be positive or empty, got {v!r}")
+        if (self.wheel_contact_stiffness_npm is None) != (self.wheel_contact_damping_nspm is None):
+            raise TravlibError(f"robot {self.name!r}: give both wheel_contact_stiffness_npm and "
+                               "wheel_contact_damping_nspm, or neither")
+        if 4 * self.wheel_mass_kg >= self.mass_kg:
+            raise TravlibError(f"robot {self.name!r}: four wheels of {self.wheel_mass_kg} kg weigh more than "
+                               f"the robot's {self.mass_kg} kg")
+        if self.ground_clearance_m >= self.height_m:
+            raise TravlibError(f"robot {self.name!r}: ground_clearance_m {self.ground_clearance_m} "
+                               "is not below "
+                               f"height_m {self.height_m}")
+        if not self.left_wheel_joints or not self.right_wheel_joints:
+            raise TravlibError(f"robot {self.name!r}: needs wheel joints on both sides")
 
     @property
     def footprint_radius_m(self) -> float:
         """Half-diagonal of the footprint [m]: the robot fits in a disc this wide."""
         return 0.5 * math.hypot(self.length_m, self.width_m)
 
-    def urdf_resource(self, wheel_shape: str = "cylinder") -> str:
-        """File name (inside ``travlib/sim/robots``) of the URDF for ``wheel_shape``."""
-        for shape, resource in self.urdf_by_wheel_shape:
-            if shape == wheel_shape:
-                return resource
-        raise TravlibError(
-            f"robot {self.name!r} has no URDF with {wheel_shape!r} wheels; "
-            f"it has: {', '.join(self.wheel_shapes)}")
+    @property
+    def chassis_mass_kg(self) -> float:
+        """Mass of the chassis [kg]: the total less the wheels."""
+        return self.mass_kg - 4 * self.wheel_mass_kg
+
+    @property
+    def generated_urdf(self) -> bool:
+        """Whether the robot is simulated with a URDF generated from its dimensions."""
+        return self.urdf_file is None
 
     def nominal_turn_rate_radps(self, wheel_speed_mps: float) -> float:
         """Yaw rate [rad/s] of a turn in place with tyre surface speeds ``+-wheel_speed_mps``
         if the wheels did not slip (skid steering makes the real rate lower)."""
         return 2.0 * wheel_speed_mps / self.track_width_m
 
+    def contact_points_m(self, per_wheel: int = 36) -> np.ndarray:
+        """``(P, 3)`` points of the wheel rims (in the wheels' planes, three across the tread)
+        and of the chassis underside, in the base frame [m]: where the robot can touch the
+        ground (used to rest a robot at a logged orientation)."""
+        r, lift = self.wheel_radius_m, self.wheel_radius_m - self.base_height_m
+        a = np.linspace(0.0, 2 * np.pi, per_wheel, endpoint=False)
+        pts = []
+        for x in (self.wheelbase_m / 2, -self.wheelbase_m / 2):
+            for y in (self.track_width_m / 2, -self.track_width_m / 2):
+                for dy in (-self.wheel_width_m / 2, 0.0, self.wheel_width_m / 2):
+                    pts.append(np.stack([x + r * np.cos(a), np.full_like(a, y + dy), lift + r * np.sin(a)],
+                                        -1))
+        u, v = np.meshgrid(np.linspace(-self.length_m / 2, self.length_m / 2, 11),
+                           np.linspace(-self.body_width_m / 2, self.body_width_m / 2, 7))
+        under = np.full(u.size, self.ground_clearance_m - self.base_height_m)
+        pts.append(np.stack([u.ravel(), v.ravel(), under], -1))
+        return np.concatenate(pts)
 
-@contextlib.contextmanager
-def urdf_path(spec: RobotSpec, wheel_shape: str = "cylinder") -> Iterator[str]:
-    """Context manager giving a file-system path of the robot's URDF.
+    def to_dict(self) -> dict:
+        """Plain dict of the fields (the keys of a robot file)."""
+        return {f.name: (list(v) if isinstance(v := getattr(self, f.name), tuple) else v)
+                for f in dataclasses.fields(self)}
 
-    The file comes from the installed package through
-    :func:`importlib.resources.as_file` (a temporary copy if the package is zipped).
-    """
-    ref = resources.files(URDF_PACKAGE).joinpath(URDF_FOLDER).joinpath(spec.urdf_resource(wheel_shape))
-    with resources.as_file(ref) as path:
-        yield str(path)
+    @classmethod
+    def from_dict(cls, data: dict) -> RobotSpec:
+        """A spec from :meth:`to_dict`'s output (a ``__type__`` key is ignored); unknown keys are an error."""
+        known = {f.name for f in dataclasses.fields(cls)}
+        extra = set(data) - known - {"__type__"}
+        if extra:
+            raise TravlibError(f"unknown robot fields: {', '.join(sorted(extra))}")
+        return cls(**{k: v for k, v in data.items() if k in known})
 
 
-#: A Pioneer 3-AT-like robot. Sources (also cited in the URDF): the paper
-#: (49 x 50 x 29 cm), the P3-AT datasheet (12 kg, 21.5 cm tyres, 50.8 x 49.7 x
-#: 27.7 cm, 0.7 m/s, 140 deg/s, payload 12 kg on flat floor, maximum
-#: traversable grade 35 %), the Webots ``Pioneer3at`` model (axles at
-#: x = +-0.133 m, wheels at y = +-0.197 m, 6.4 rad/s) and the ROS p3at
-#: description (wheel separation 0.4 m, axles at +0.135 / -0.134 m).
+#: The simulated Pioneer 3-AT: the paper's robot as its authors simulated it.
 #:
-#: Wheel torque: the Webots model's 20 N m per wheel lets four wheels push with up
-#: to 744 N against the robot's 118 N weight, so only friction limited the model
-#: (it climbed 35 degree slopes, reared up and flipped over tall ridges). The limit
-#: is set from two datasheet figures instead. The maximum traversable grade, 35 %
-#: (19.3 degrees), would ask for 1.6 to 1.8 N m (the model then stalls on 21 to 23
-#: degree ramps), but with so little torque it no longer turns in place as the
-#: datasheet's 140 deg/s (69 % of the no-slip rate) says it does: 35 degrees in the
-#: 4.1 s turn window clockwise against 73 counter-clockwise at 1.8 N m. 2.5 N m is
-#: the lowest limit, in steps of 0.5 N m, at which it turns evenly (77 / 81 degrees,
-#: as at 20 N m: 92 / 96); it climbs 25 degree ramps (47 %) at 85 % of its speed
-#: and stalls on 30 degrees and steeper: steeper than the datasheet's 35 %, the
-#: compromise we accept. The datasheet's payload (12 kg on flat floor) costs no
-#: torque on flat ground. Its 10 cm step is not reached (the model climbs 3 cm and
-#: stalls at 5 cm with its front wheels up), nor was it by the paper's real robot,
-#: which could not cross a 6 cm bar. Chapter 2 tabulates the behaviours at 20 and
-#: 2.5 N m (:func:`travlib.sim.behaviour.behaviour_table`).
+#: Sources (also in ``sources``): the paper (49 x 50 x 29 cm); the P3-AT datasheet (12 kg,
+#: 21.5 cm tyres, 50.8 x 49.7 x 27.7 cm, 0.7 m/s, maximum traversable grade 35 %); the
+#: Webots ``Pioneer3at`` model (axles at x = +-0.133 m, wheels at y = +-0.197 m); the authors'
+#: Gazebo model (romarcg/traversability_estimation, ``description/urdf/pioneer3at.urdf.xacro``):
+#: collision tyres of 8.5 cm radius and 5 cm width (the tyre mesh scaled by 0.77), axles at
+#: +0.135 / -0.134 m, track 0.394 m, tyre friction 1.
+#:
+#: The tyres are the authors' collision tyres, not the datasheet's 21.5 cm: held against the
+#: authors' own published Gazebo runs (``travlib replay``, chapter 4), travlib's robot with
+#: 21.5 cm tyres bridged the holes that stopped theirs (holes1: 2 % of samples non-traversable
+#: against Gazebo's 42 %) and crossed the paper's 6 cm bar head-on in half the trials, which the
+#: real robot never did. The chassis sits 2.25 cm lower with the smaller tyres (clearance
+#: 5.75 cm, top at 26.75 cm).
+#:
+#: Drive and tyres, measured on chapter 2's strips and the Bars map with the ground texture of
+#: ``PhysicsConfig`` (3 mm): at 2.0 N m per wheel and tyre friction 1 the robot climbs a 3 cm step
+#: from every one of 9 start poses, crosses the paper's 6 cm x 6 cm bar head-on in 2 of 20 trials
+#: and with one wheel side on it in 21 of 30 (the paper's real robot: never head-on, about half the
+#: time with one wheel); at 2.5 N m it crossed the bar head-on in half. A lateral friction ratio of
+#: 0.4 lets it turn in place on the textured ground in 15 of 16 trials (at 0.5: 5 in 6; at 0.3,
+#: all, but a 3 cm step then stopped it in 8 of 9), at 70 to 100 degrees in the 4.1 s window (the
+#: datasheet's 140 deg/s at 0.7 m/s, 69 % of the no-slip rate, is about 125 degrees).
 P3AT = RobotSpec(
     name="p3at",
-    urdf_by_wheel_shape=(("cylinder", "p3at.urdf"), ("sphere_ring", "p3at_sphere_ring.urdf")),
-    description="Pioneer 3-AT-like four-wheel skid-steer robot (12 kg, 21.5 cm tyres)",
+    description="Pioneer 3-AT as the paper simulated it: four-wheel skid-steer, 12 kg, 17 cm collision tyres",
     mass_kg=12.0,
     length_m=0.50,
-    width_m=0.489,
-    height_m=0.29,
-    wheel_radius_m=0.1075,
-    wheel_width_m=0.095,
+    width_m=0.444,
+    height_m=0.2675,
+    wheel_radius_m=0.085,
+    wheel_width_m=0.05,
     track_width_m=0.394,
     wheelbase_m=0.268,
-    base_height_m=0.16,
-    ground_clearance_m=0.08,
-    max_wheel_torque_nm=2.5,
-    max_wheel_speed_radps=6.4,
+    base_height_m=0.1375,
+    ground_clearance_m=0.0575,
+    max_wheel_torque_nm=2.0,
+    max_wheel_speed_radps=8.0,
     wheel_friction=1.0,
-    # The P3-AT turns at 140 deg/s with its 0.7 m/s top speed (Webots guide), 69 %
-    # of the no-slip rate 2 v / track; with isotropic friction the model reaches
-    # only 25-40 % of it (and unevenly), with half the friction sideways about 55 %.
-    wheel_lateral_friction_ratio=0.5,
-    left_wheel_joints=("front_left_wheel_joint", "rear_left_wheel_joint"),
-    right_wheel_joints=("front_right_wheel_joint", "rear_right_wheel_joint"),
+    wheel_lateral_friction_ratio=0.4,
+    body_width_m=0.27,
+    plate_width_m=0.38,
+    wheel_mass_kg=0.5,
+    chassis_friction=0.5,
+    sources="paper (49 x 50 x 29 cm); P3-AT datasheet (12 kg, 0.7 m/s); Webots Pioneer3at (axles, track); "
+            "authors' Gazebo model romarcg/traversability_estimation pioneer3at.urdf.xacro (collision tyres "
+            "r 0.085 m x 0.05 m, friction 1); torque and lateral friction set by the paper's bar test, a 3 cm "
+            "step and turning in place (chapter 4)",
 )
 
 #: Registry of robots by name.
 ROBOTS: dict[str, RobotSpec] = {P3AT.name: P3AT}
 
 
-def get_robot(name: str | RobotSpec) -> RobotSpec:
-    """The :class:`RobotSpec` registered as ``name`` (a spec is returned as is).
+def is_robot_file(value) -> bool:
+    """Whether ``value`` names a robot file (by its suffix) rather than a registered robot."""
+    return isinstance(value, (str, Path)) and Path(str(value)).suffix.lower() in ROBOT_FILE_SUFFIXES
+
+
+def get_robot(name) -> RobotSpec:
+    """The :class:`RobotSpec` registered as ``name``, read from a robot file, or ``name`` itself
+    if it is a spec.
 
     Raises
     ------
     TravlibError
-        If no robot has that name; the message lists the known names.
+        If no robot has that name (the message lists the known names) or the file is bad.
 
     Examples
     --------
     >>> get_robot("p3at").wheel_radius_m
-    0.1075
+    0.085
     """
     if isinstance(name, RobotSpec):
         return name
+    if isinstance(name, dict):
+        return RobotSpec.from_dict(name)
+    if is_robot_file(name):
+        return load_robot_file(name)[0]
     try:
         return ROBOTS[name]
     except (KeyError, TypeError):
         raise TravlibError(
-            f"unknown robot {name!r}; known robots: {', '.join(sorted(ROBOTS))}") from None
+            f"unknown robot {name!r}; known robots: {', '.join(sorted(ROBOTS))} (or a robot file: "
+            f"{', '.join(ROBOT_FILE_SUFFIXES)})") from None
+
+
+def robot_from_arg(value) -> tuple[RobotSpec, dict]:
+    """``--robot NAME|FILE`` as ``(spec, physics options)``: a registered robot has no physics
+    options, a robot file may have a ``[physics]`` table; ``None`` is the default robot."""
+    if value is None:
+        return ROBOTS["p3at"], {}
+    if is_robot_file(value):
+        return load_robot_file(value)
+    return get_robot(value), {}
+
+
+def _file_sha256(path: Path) -> str:
+    return hashlib.sha256(path.read_bytes()).hexdigest()[:16]
+
+
+def load_robot_file(path) -> tuple[RobotSpec, dict]:
+    """A robot file (module docstring) as its :class:`RobotSpec` and its physics options.
+
+    Returns
+    -------
+    spec : RobotSpec
+    physics : dict
+        The ``[physics]`` table (PhysicsConfig fields; empty if none).
+    """
+    path = Path(str(path)).expanduser()
+    if not path.exists():
+        raise TravlibError(f"cannot read robot file {path}: no such file")
+    text = path.read_text()
+    try:
+        if path.suffix.lower() == ".toml":
+            import tomllib
+
+            data = tomllib.loads(text)
+        elif path.suffix.lower() in (".yaml", ".yml"):
+            import yaml
+
+            data = yaml.safe_load(text) or {}
+        else:
+            raise TravlibError(f"cannot read robot file {path}: use .toml, .yaml or .yml")
+    except TravlibError:
+        raise
+    except Exception as exc:  # tomllib.TOMLDecodeError, yaml.YAMLError
+        first = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        raise TravlibError(f"cannot read robot file {path}: {first}") from None
+    if not isinstance(data, dict):
+        raise TravlibError(f"robot file {path} must hold a table of keys, got {type(data).__name__}")
+    data = dict(data)
+    physics = data.pop("physics", {}) or {}
+    if not isinstance(physics, dict):
+        raise TravlibError(f"robot file {path}: [physics] must be a table")
+    data.pop("format", None)
+    base = data.pop("base", None)
+    urdf = data.pop("urdf", None)
+    fields = {f.name for f in dataclasses.fields(RobotSpec)}
+    extra = sorted(set(data) - fields)
+    if extra:
+        raise TravlibError(f"robot file {path}: unknown key{'s' if len(extra) > 1 else ''} "
+                           f"{', '.join(extra)} "
+                           f"(keys are RobotSpec fields, base, urdf and [physics])")
+    values = {}
+    if base is not None:
+        if base not in ROBOTS:
+            raise TravlibError(f"robot file {path}: base {base!r} is not a registered robot "
+                               f"({', '.join(sorted(ROBOTS))})")
+        values = ROBOTS[base].to_dict()
+        values.update(urdf_file=None, urdf_sha256=None)
+    values.update(data)
+    values.setdefault("name", path.stem)
+    values.setdefault("description", f"robot file {path.name}")
+    if urdf is not None:
+        upath = (path.parent / str(urdf)).resolve()
+        if not upath.exists():
+            raise TravlibError(f"robot file {path}: its URDF {upath} does not exist")
+        values.update(urdf_file=str(upath), urdf_sha256=_file_sha256(upath))
+    elif values.get("urdf_file"):
+        upath = Path(values["urdf_file"])
+        if not upath.exists():
+            raise TravlibError(f"robot file {path}: its URDF {upath} does not exist")
+        values["urdf_sha256"] = _file_sha256(upath)
+    missing = sorted(f.name for f in dataclasses.fields(RobotSpec)
+                     if f.default is dataclasses.MISSING and f.name not in values)
+    if missing:
+        raise TravlibError(f"robot file {path}: missing {', '.join(missing)} (or start from a registered "
+                           f"robot with base = \"{next(iter(ROBOTS))}\")")
+    try:
+        spec = RobotSpec(**values)
+    except TypeError as exc:
+        raise TravlibError(f"robot file {path}: {exc}") from None
+    from .world import PhysicsConfig
+
+    known = {f.name for f in dataclasses.fields(PhysicsConfig)}
+    bad = sorted(set(physics) - known)
+    if bad:
+        raise TravlibError(f"robot file {path}: unknown [physics] key{'s' if len(bad) > 1 else ''} "
+                           f"{', '.join(bad)}")
+    return spec, dict(physics)
+
+
+def _toml_value(v) -> str:
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, (int, float)):
+        return repr(float(v)) if isinstance(v, float) else str(v)
+    if isinstance(v, (list, tuple)):
+        return "[" + ", ".join(_toml_value(x) for x in v) + "]"
+    return '"' + str(v).replace("\\", "\\\\").replace('"', '\\"') + '"'
+
+
+def robot_file_text(spec: RobotSpec, physics: dict | None = None, base: str | None = None,
+                    comment: str = "") -> str:
+    """The TOML text of a robot file for ``spec`` (with ``base``: only the fields that differ)."""
+    lines = ["# travlib robot file (travlib.sim.robots): lengths [m], masses [kg], torques [N m]"]
+    lines += [f"# {c}" for c in comment.splitlines()]
+    ref = ROBOTS[base].to_dict() if base is not None else {}
+    if base is not None:
+        lines.append(f"base = {_toml_value(base)}")
+    for k, v in spec.to_dict().items():
+        if k in ("urdf_sha256",) or v is None or (base is not None and ref.get(k) == v and k != "name"):
+            continue
+        if k == "urdf_file":
+            lines.append(f"urdf = {_toml_value(v)}")
+            continue
+        lines.append(f"{k} = {_toml_value(v)}")
+    if physics:
+        lines.append("")
+        lines.append("[physics]")
+        lines += [f"{k} = {_toml_value(v)}" for k, v in physics.items()]
+    return "\n".join(lines) + "\n"
+
+
+def save_robot_file(spec: RobotSpec, path, physics: dict | None = None, base: str | None = None,
+                    comment: str = "") -> Path:
+    """Write ``spec`` (and physics options) as a TOML robot file; :func:`load_robot_file` reads it back."""
+    from ..cache import atomic_write
+
+    path = Path(path)
+    if path.suffix.lower() != ".toml":
+        raise TravlibError(f"write robot files as .toml, not {path.suffix or '(no suffix)'}")
+    with atomic_write(path, "w") as fh:
+        fh.write(robot_file_text(spec, physics, base, comment))
+    return path

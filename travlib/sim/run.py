@@ -77,7 +77,7 @@ import pandas as pd
 from ..config import from_plain_dict
 from ..errors import TravlibError
 from ..heightmap import PATCH_SIDE_M, Heightmap
-from .robots import RobotSpec, get_robot
+from .robots import RobotSpec, get_robot, is_robot_file
 from .world import PhysicsConfig, Simulator, Terrain, get_simulator
 
 #: Columns of ``RunResult.poses``.
@@ -149,8 +149,9 @@ class RunConfig:
         The turn-in-place rule (module docstring): at least ``turn_angle_rad`` within
         ``turn_window_factor`` times the no-slip turning time.
     robot : str or RobotSpec
-        Name in :data:`travlib.sim.robots.ROBOTS` (or a :class:`RobotSpec`, for a study of a
-        variant such as :func:`travlib.sim.behaviour.behaviour_table`'s torque limits).
+        Name in :data:`travlib.sim.robots.ROBOTS`, a :class:`RobotSpec` (a fitted robot, a
+        variant such as :func:`travlib.sim.behaviour.behaviour_table`'s torque limits), or a
+        robot file (read here: the config holds its values, not its path).
     physics : PhysicsConfig
         Physics settings (production defaults).
     """
@@ -173,10 +174,12 @@ class RunConfig:
     max_angular_speed_radps: float = 50.0
     turn_angle_rad: float = math.pi / 4
     turn_window_factor: float = 4.0
-    robot: str = "p3at"
+    robot: str | RobotSpec = "p3at"
     physics: PhysicsConfig = field(default_factory=PhysicsConfig)
 
     def __post_init__(self) -> None:
+        if isinstance(self.robot, dict) or is_robot_file(self.robot):
+            object.__setattr__(self, "robot", get_robot(self.robot))   # a file's values, not its path
         get_robot(self.robot)
         if isinstance(self.physics, dict):
             object.__setattr__(self, "physics", PhysicsConfig.from_dict(self.physics))

@@ -31,6 +31,8 @@ vertices, and the runs stop before a robot's patch would reach unknown cells.
 
 from __future__ import annotations
 
+import functools
+import hashlib
 import math
 import os
 from dataclasses import asdict, dataclass
@@ -43,16 +45,14 @@ from ..config import from_plain_dict
 from ..errors import TravlibError
 from ..heightmap import Heightmap, bilinear
 from ._quiet import quiet_c_output
-from .robots import WHEEL_SHAPES, RobotSpec, urdf_path
+from .robots import WHEEL_SHAPES, RobotSpec
+from .urdf import urdf_path
 
 #: Unknown cells are filled this far below the map's lowest known height [m].
 UNKNOWN_DEPTH_M = 1.0
 
 #: Friction coefficient of the ground (pybullet multiplies it with the tyres').
 GROUND_FRICTION = 1.0
-
-#: Friction coefficient of the chassis (when it scrapes the ground).
-CHASSIS_FRICTION = 0.5
 
 GRAVITY_MPS2 = 9.81
 
@@ -123,6 +123,25 @@ class PhysicsConfig:
         runs of ``benchmarks/sim_speed.py``, another label than the reference's on
         14 % when it settled at 20 Hz, 10 % at 40 Hz). A run restarted from a
         recorded state does not settle.
+    ground_roughness_m : float
+        Standard deviation [m] of a fixed random roughness added to every heightfield
+        vertex (the ground's texture below the map's resolution; the patches the
+        classifiers see do not have it). A rigid four-wheeled robot whose wheel comes
+        over a hole rests on the two wheels of a diagonal with its centre of mass right
+        above the line between them: on a perfectly smooth heightfield it stays balanced
+        there and drives over holes that a real robot (and the authors' Gazebo robot,
+        chapter 4) drops a wheel into. A few millimetres of texture are enough to tip it
+        (3 mm by default: at 4 mm the robot crossed the 6 cm bar head-on more often).
+        The texture of a map is drawn from a generator seeded by the digest of its
+        heights, so a map always has the same one (0: none).
+    ground_texture_length_m : float
+        Correlation length of that texture [m] (a Gaussian smoothing of white noise): at
+        4 cm it tips the robot into holes as white noise does but costs less speed on
+        flat ground (0.146 m/s of progress at 4 mm, against 0.149 without texture and
+        0.141 with white noise of 4 mm).
+    ground_texture_seed : int
+        Mixed into the texture's seed: another value draws another texture of the same
+        statistics (how much an outcome owes to the texture, chapter 4).
     """
 
     timestep_s: float = 1.0 / 20.0
@@ -134,6 +153,9 @@ class PhysicsConfig:
     crop_tile_cells: int = 32
     contact_breaking_threshold_m: float = 0.02
     settle_timestep_s: float = 1.0 / 40.0
+    ground_roughness_m: float = 0.003
+    ground_texture_length_m: float = 0.04
+    ground_texture_seed: int = 0
 
     def __post_init__(self) -> None:
         if not (self.timestep_s > 0 and math.isfinite(self.timestep_s)):
@@ -155,6 +177,10 @@ class PhysicsConfig:
             raise TravlibError("contact_breaking_threshold_m must be positive")
         if not (self.settle_timestep_s > 0 and math.isfinite(self.settle_timestep_s)):
             raise TravlibError(f"settle_timestep_s must be positive, got {self.settle_timestep_s}")
+        if not (self.ground_roughness_m >= 0 and math.isfinite(self.ground_roughness_m)):
+            raise TravlibError(f"ground_roughness_m must be >= 0, got {self.ground_roughness_m}")
+        if not (self.ground_texture_length_m >= 0 and math.isfinite(self.ground_texture_length_m)):
+            raise TravlibError(f"ground_texture_length_m must be >= 0, got {self.ground_texture_length_m}")
 
     @property
     def settle_step_s(self) -> float:
@@ -218,8 +244,31 @@ def unknown_fill_height(heightmap: Heightmap) -> float:
     return float(np.nanmin(heightmap.heights_m)) - UNKNOWN_DEPTH_M
 
 
+@functools.lru_cache(maxsize=8)  # heightmaps are immutable and hash by identity
+def ground_texture_m(heightmap: Heightmap, roughness_m: float, length_m: float, seed: int = 0) -> np.ndarray:
+    """The fixed sub-resolution texture of ``heightmap`` (``PhysicsConfig.ground_roughness_m``) [m].
+
+    Normal noise per cell from a generator seeded by the digest of the map's heights (the
+    same map always has the same texture; ``seed`` draws another), smoothed by a Gaussian of
+    ``length_m`` [m] and scaled to a standard deviation of ``roughness_m``; float32, read-only.
+    """
+    from scipy.ndimage import gaussian_filter
+
+    digest = int.from_bytes(hashlib.sha256(np.ascontiguousarray(heightmap.heights_m).tobytes()).digest()[:8],
+                            "little")
+    noise = np.random.default_rng([digest, int(seed)]).standard_normal(heightmap.shape)
+    sigma_px = length_m / heightmap.resolution_m
+    if sigma_px > 0.25:
+        noise = gaussian_filter(noise, sigma_px, mode="wrap")
+    noise *= roughness_m / max(float(noise.std()), 1e-12)
+    noise = noise.astype(np.float32)
+    noise.setflags(write=False)
+    return noise
+
+
 def terrain_grid(heightmap: Heightmap, box_m: tuple[float, float, float, float] | None = None,
-                 downsample: int = 1) -> TerrainGrid:
+                 downsample: int = 1, roughness_m: float = 0.0,
+                 texture_length_m: float = 0.04, texture_seed: int = 0) -> TerrainGrid:
     """The vertices of ``heightmap`` covering ``box_m``, ready for pybullet.
 
     Parameters
@@ -231,6 +280,9 @@ def terrain_grid(heightmap: Heightmap, box_m: tuple[float, float, float, float] 
     downsample : int
         Keep vertices whose column and row indices are multiples of it (on the
         whole map's grid, so the surface does not depend on the box).
+    roughness_m, texture_length_m : float
+        Add the map's ground texture of this standard deviation and correlation length [m]
+        (:func:`ground_texture_m`) to the known vertices.
 
     Returns
     -------
@@ -257,6 +309,9 @@ def terrain_grid(heightmap: Heightmap, box_m: tuple[float, float, float, float] 
     if len(ix) < 2 or len(iy) < 2:
         raise TravlibError(f"heightmap {heightmap.name!r} is too small to downsample by {k}")
     z = heightmap.heights_m[np.ix_(iy, ix)]
+    if roughness_m > 0:
+        texture = ground_texture_m(heightmap, float(roughness_m), float(texture_length_m), int(texture_seed))
+        z = z + texture[np.ix_(iy, ix)]
     known = ~np.isnan(z)
     fill = unknown_fill_height(heightmap)
     z = np.where(known, z, np.float32(fill)).astype(np.float32)
@@ -278,7 +333,8 @@ class Terrain:
 
     def __init__(self, sim: Simulator, heightmap: Heightmap, physics: PhysicsConfig):
         self.sim = sim
-        self.grid = terrain_grid(heightmap, None, physics.heightfield_downsample)
+        self.grid = terrain_grid(heightmap, None, physics.heightfield_downsample, physics.ground_roughness_m,
+                                 physics.ground_texture_length_m, physics.ground_texture_seed)
         self.tiled = bool(physics.crop)
         self.tile = int(physics.crop_tile_cells)
         self.margin_m = float(physics.crop_margin_m)
@@ -403,23 +459,31 @@ class Simulator:
 
     def add_robot(self, spec: RobotSpec, position_m, yaw_rad: float,
                   wheel_shape: str = "cylinder") -> RobotHandle:
-        """Load ``spec``'s URDF with its base at ``position_m``, level, heading ``yaw_rad``."""
+        """Load ``spec``'s URDF with its base at ``position_m``, level, heading ``yaw_rad``, and apply
+        its tyre friction (anisotropic), chassis friction and tyre contact model."""
         c = self.client
         orn = c.getQuaternionFromEuler([0.0, 0.0, float(yaw_rad)])
         with urdf_path(spec, wheel_shape) as path:
-            body = c.loadURDF(path, basePosition=[float(v) for v in position_m], baseOrientation=orn,
-                              flags=pybullet.URDF_USE_INERTIA_FROM_FILE)
+            try:
+                body = c.loadURDF(path, basePosition=[float(v) for v in position_m], baseOrientation=orn,
+                                  flags=pybullet.URDF_USE_INERTIA_FROM_FILE)
+            except pybullet.error:
+                raise TravlibError(f"robot {spec.name!r}: pybullet cannot load its URDF {path}") from None
         names = {c.getJointInfo(body, j)[1].decode(): j for j in range(c.getNumJoints(body))}
         try:
             left = tuple(names[n] for n in spec.left_wheel_joints)
             right = tuple(names[n] for n in spec.right_wheel_joints)
         except KeyError as err:
             raise TravlibError(f"robot {spec.name!r}: URDF has no joint {err}") from None
-        c.changeDynamics(body, -1, lateralFriction=CHASSIS_FRICTION,
+        c.changeDynamics(body, -1, lateralFriction=spec.chassis_friction,
                          activationState=pybullet.ACTIVATION_STATE_DISABLE_SLEEPING)
+        contact = {}
+        if spec.wheel_contact_stiffness_npm is not None:
+            contact = {"contactStiffness": spec.wheel_contact_stiffness_npm,
+                       "contactDamping": spec.wheel_contact_damping_nspm}
         for j in left + right:                           # wheel frame: y is the axle
             c.changeDynamics(body, j, lateralFriction=spec.wheel_friction,
-                             anisotropicFriction=[1.0, spec.wheel_lateral_friction_ratio, 1.0])
+                             anisotropicFriction=[1.0, spec.wheel_lateral_friction_ratio, 1.0], **contact)
         return RobotHandle(body=body, spec=spec, left_joints=left, right_joints=right)
 
     def set_state(self, robot: RobotHandle, position_m, rpy_rad, velocity_mps,

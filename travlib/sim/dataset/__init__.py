@@ -75,6 +75,7 @@ from ._spec import (  # noqa: F401
     PAPER_REAL_SAMPLES,
     TERRAIN_SETS,
     DatasetSpec,
+    StartSpec,
     cache_key,
     dataset_spec,
     spec_terrains,
@@ -98,5 +99,6 @@ from ._storage import (  # noqa: F401
     load_dataset,
 )
 
-__all__ = ["DATASET_KINDS", "DATASET_TARGETS", "Dataset", "DatasetSpec", "cached_dataset", "dataset_checks",
+__all__ = ["DATASET_KINDS", "DATASET_TARGETS", "Dataset", "DatasetSpec", "StartSpec", "cached_dataset",
+           "dataset_checks",
            "dataset_spec", "generate_dataset", "load_dataset", "spec_terrains"]

@@ -46,7 +46,8 @@ def _task_size(n_left: int, workers: int) -> int:
 
 
 def generate_dataset(spec: DatasetSpec, out_dir, workers: int | None = None, scheduler=None,
-                     progress: bool = True, recording: bool = True) -> Dataset:
+                     progress: bool = True, recording: bool = True, extra_meta: dict | None = None,
+                     reference=None, patches: bool = True) -> Dataset:
     """Simulate, label and write the dataset of ``spec`` into ``out_dir`` (resuming if started).
 
     Parameters
@@ -63,6 +64,13 @@ def generate_dataset(spec: DatasetSpec, out_dir, workers: int | None = None, sch
         Show a progress bar on stderr (only when it is a terminal).
     recording : bool
         Write ``recording.rrd``.
+    extra_meta : dict, optional
+        More keys for ``meta.json`` (a replay's provenance).
+    reference : pandas.DataFrame, optional
+        Poses of runs with the same run ids to draw beside the simulated ones in the recording
+        (a replay's recorded runs).
+    patches : bool
+        Write ``patches.npy`` (a replay judged on its trajectories alone needs none).
 
     Returns
     -------
@@ -72,6 +80,10 @@ def generate_dataset(spec: DatasetSpec, out_dir, workers: int | None = None, sch
     from ...profiles import current_profile
 
     t_start = time.perf_counter()
+    if spec.recorded is not None:
+        raise TravlibError(f"dataset {spec.name!r} is made of recorded runs (travlib import-runs), "
+                           "it cannot be "
+                           "simulated")
     folder = Path(out_dir).expanduser()
     if (folder / META).exists():
         mark_used(folder)
@@ -120,7 +132,8 @@ def generate_dataset(spec: DatasetSpec, out_dir, workers: int | None = None, sch
     k = n_needed()
     if k is None:  # pragma: no cover - the loop above ends only when done
         raise TravlibError("simulation ended before the dataset was complete")
-    return _finish(spec, folder, terrains, by_name, done, labels, k, recording, time.perf_counter() - t_start)
+    return _finish(spec, folder, terrains, by_name, done, labels, k, recording, time.perf_counter() - t_start,
+                   extra_meta=extra_meta, reference=reference, patches=patches)
 
 
 def _positives(lb: dict) -> int:

@@ -38,7 +38,8 @@ def _simulator():
 
 
 def run_plan(spec: DatasetSpec, run_id: int, terrains: list[Heightmap]) -> dict:
-    """Terrain, start pose and mode of run ``run_id``: drawn from ``default_rng([seed, run_id])`` only.
+    """Terrain, start pose and mode of run ``run_id``: drawn from ``default_rng([seed, run_id])`` only
+    (or, for a spec with planned ``starts``, taken from them with their durations).
 
     The terrain is uniform among the source's terrains, the pose uniform over the cells
     allowed by :func:`travlib.sim.run.sample_start_pose` (patch inside known terrain, so
@@ -46,6 +47,12 @@ def run_plan(spec: DatasetSpec, run_id: int, terrains: list[Heightmap]) -> dict:
     """
     from ..run import sample_start_pose
 
+    if spec.starts is not None:
+        st = spec.starts[run_id]
+        return {"run_id": int(run_id), "terrain_index": int(st.terrain_index),
+                "terrain": terrains[st.terrain_index].name, "mode": st.mode, "x0_m": float(st.x_m),
+                "y0_m": float(st.y_m), "yaw0_rad": float(st.yaw_rad), "duration_s": float(st.duration_s),
+                "source_run": st.source_run}
     rng = np.random.default_rng([int(spec.seed), int(run_id)])
     k = int(rng.integers(len(terrains)))
     mode = ("turn_ccw" if rng.random() < 0.5 else "turn_cw") if spec.mode == "turn" else "straight"
@@ -56,6 +63,8 @@ def run_plan(spec: DatasetSpec, run_id: int, terrains: list[Heightmap]) -> dict:
 
 def simulate_runs(spec: DatasetSpec, run_ids, terrains: list[Heightmap]) -> list[dict]:
     """Simulate runs ``run_ids`` (one task); each result holds its plan, outcome and poses."""
+    from dataclasses import replace
+
     import pandas as pd
 
     from ..run import simulate_run
@@ -64,8 +73,12 @@ def simulate_runs(spec: DatasetSpec, run_ids, terrains: list[Heightmap]) -> list
     out = []
     for rid in run_ids:
         plan = run_plan(spec, rid, terrains)
+        cfg = spec.run
+        if "duration_s" in plan:
+            rate = cfg.sample_rate_hz
+            cfg = replace(cfg, max_duration_s=round(plan["duration_s"] * rate) / rate)
         res = simulate_run(terrains[plan["terrain_index"]], (plan["x0_m"], plan["y0_m"], plan["yaw0_rad"]),
-                           spec.run, mode=plan["mode"], sim=sim)
+                           cfg, mode=plan["mode"], sim=sim)
         poses = pd.DataFrame({str(c): np.asarray(res.poses[c], dtype=np.float64) for c in res.poses.columns})
         out.append({**plan, "end_reason": str(res.end_reason), "excluded": bool(res.excluded),
                     "sim_time_s": float(res.sim_time_s), "wall_time_s": float(res.wall_time_s),
@@ -95,7 +108,9 @@ def label_run(result: dict, terrain: Heightmap, spec: DatasetSpec) -> dict:
                                              failed=result["end_reason"] in FAILURE_REASONS)
     else:
         value, label = turnability_labels(poses, result["mode"], spec.run,
-                                          failed=result["end_reason"] in FAILURE_REASONS)
+                                          failed=result["end_reason"] in FAILURE_REASONS,
+                                          window_s=result.get("turn_window_s"),
+                                          every_s=result.get("label_every_s"))
     labelled = ~np.isnan(value)
     valid = np.zeros(n, dtype=bool)
     idx = np.nonzero(labelled)[0]

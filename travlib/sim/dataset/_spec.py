@@ -17,6 +17,8 @@ from ...errors import TravlibError
 from ...heightmap import Heightmap
 from ...patches import PatchConfig
 from ..labels import LabelConfig
+from ..robots import RobotSpec, get_robot
+from ..run import MODES as RUN_MODES
 from ..run import RunConfig
 
 #: Terrain set names (procedural) and real-map groups a spec's ``source`` may name.
@@ -35,6 +37,39 @@ DATASET_KINDS = tuple(DATASET_SEEDS) + tuple(f"{k}_turn" for k in DATASET_SEEDS)
 
 #: Modes of a dataset: straight runs (traversability) or turns in place (turnability).
 MODES = ("straight", "turn")
+
+
+@dataclass(frozen=True)
+class StartSpec:
+    """A planned run of a :class:`DatasetSpec` (``starts``): where and how it starts and how long it lasts.
+
+    Attributes
+    ----------
+    terrain_index : int
+        Index of the terrain among the spec's terrains.
+    x_m, y_m, yaw_rad : float
+        Start pose (frame of :mod:`travlib.heightmap`).
+    mode : str
+        ``straight``, ``turn_ccw`` or ``turn_cw``.
+    duration_s : float
+        Length of a straight run [s] (a turn run lasts its turn window).
+    source_run : str
+        The recorded run it replays (empty if none).
+    """
+
+    terrain_index: int
+    x_m: float
+    y_m: float
+    yaw_rad: float
+    mode: str = "straight"
+    duration_s: float = 20.0
+    source_run: str = ""
+
+    def __post_init__(self) -> None:
+        if self.mode not in RUN_MODES or self.mode == "follow":
+            raise TravlibError(f"a planned start's mode is straight, turn_ccw or turn_cw, not {self.mode!r}")
+        if not (self.duration_s > 0 and np.isfinite(self.duration_s)):
+            raise TravlibError(f"a planned start needs a positive duration, got {self.duration_s}")
 
 
 @dataclass(frozen=True)
@@ -61,8 +96,11 @@ class DatasetSpec:
     mode : {"straight", "turn"}
         Straight runs labelled by traversability, or turns in place (direction drawn per
         run) labelled by turnability.
-    robot : str
-        Robot name (:data:`travlib.sim.robots.ROBOTS`); overrides ``run.robot``.
+    robot : str or RobotSpec
+        A registered robot name (:data:`travlib.sim.robots.ROBOTS`), a robot file or a
+        :class:`~travlib.sim.robots.RobotSpec`; it overrides ``run.robot``, which holds the
+        resolved spec (so the spec's hash covers the robot's values), and ``robot`` keeps
+        the name.
     run, labels, patch : RunConfig, LabelConfig, PatchConfig
         Simulation, labelling and patch settings.
     n_terrains : int, optional
@@ -74,6 +112,15 @@ class DatasetSpec:
     max_runs : int, optional
         With ``target_samples``: give up after this many runs (default ``target / 10 + 100``: a
         run gives 300 to 400 samples, a few of them in a map's minority class).
+    starts : tuple of StartSpec, optional
+        Planned runs instead of drawn ones: run ``i`` starts as ``starts[i]`` says (terrain,
+        pose, mode, duration), e.g. a replay of recorded runs (:mod:`travlib.recorded`);
+        ``n_runs`` is its length.
+    recorded : str, optional
+        The digest of the recorded runs a dataset was imported from (:func:`travlib.recorded.import_runs`):
+        such a dataset is made from logs, not simulated.
+    height_scale : float
+        Factor on the heights of the source terrains (a fitted height, ``import-runs --fit-height``).
     """
 
     name: str
@@ -82,7 +129,7 @@ class DatasetSpec:
     target_samples: int | None = None
     seed: int = 0
     mode: str = "straight"
-    robot: str = "p3at"
+    robot: str | RobotSpec = "p3at"
     run: RunConfig = field(default_factory=RunConfig)
     labels: LabelConfig = field(default_factory=LabelConfig)
     patch: PatchConfig = field(default_factory=PatchConfig)
@@ -91,8 +138,18 @@ class DatasetSpec:
     resolution_m: float | None = None
     height_range_m: float | None = None
     max_runs: int | None = None
+    starts: tuple | None = None
+    recorded: str | None = None
+    height_scale: float = 1.0
 
     def __post_init__(self) -> None:
+        if self.starts is not None:
+            starts = tuple(s if isinstance(s, StartSpec) else StartSpec(*s) for s in self.starts)
+            object.__setattr__(self, "starts", starts)
+            if self.n_runs is None and self.target_samples is None:
+                object.__setattr__(self, "n_runs", len(starts))
+            if self.n_runs != len(starts) or self.target_samples is not None:
+                raise TravlibError(f"a spec with {len(starts)} planned starts has n_runs = {len(starts)}")
         if (self.n_runs is None) == (self.target_samples is None):
             raise TravlibError("give exactly one of n_runs and target_samples")
         for f in ("n_runs", "target_samples", "max_runs", "n_terrains"):
@@ -103,8 +160,17 @@ class DatasetSpec:
             raise TravlibError(f"unknown dataset mode {self.mode!r}; choose {' or '.join(MODES)}")
         if isinstance(self.source, list):
             object.__setattr__(self, "source", tuple(self.source))
-        if getattr(self.run, "robot", self.robot) != self.robot:
-            object.__setattr__(self, "run", replace(self.run, robot=self.robot))
+        robot = get_robot(self.robot)
+        object.__setattr__(self, "robot", robot.name)
+        if self.run.robot is not robot:
+            object.__setattr__(self, "run", replace(self.run, robot=robot))
+        if not (self.height_scale > 0 and np.isfinite(self.height_scale)):
+            raise TravlibError(f"DatasetSpec.height_scale must be positive, got {self.height_scale}")
+
+    @property
+    def robot_spec(self) -> RobotSpec:
+        """The robot's :class:`~travlib.sim.robots.RobotSpec` (``run.robot``)."""
+        return self.run.robot_spec
 
     @property
     def sources(self) -> tuple[str, ...]:
@@ -193,6 +259,9 @@ def _spec_terrains(spec: DatasetSpec, file_stamps: tuple) -> tuple[Heightmap, ..
 
             terrains.append(read_heightmap(src, resolution_m=spec.resolution_m,
                                            height_range_m=spec.height_range_m))
+    if spec.height_scale != 1.0:
+        terrains = [hm.with_heights(hm.heights_m * np.float32(spec.height_scale),
+                                    meta={**hm.meta, "height_scale": spec.height_scale}) for hm in terrains]
     names = [hm.name for hm in terrains]
     if len(set(names)) != len(names):
         raise TravlibError(f"terrains of dataset {spec.name!r} must have distinct names, got {names}")

@@ -25,7 +25,8 @@ from ._spec import DatasetSpec, terrains_digest
 #: Version of the folder layout and of the labelling rules: :func:`load_dataset` refuses another
 #: one and the cache key (:func:`~travlib.sim.dataset.cache_key`) holds it, so raise it with any change
 #: to the files or to how runs are labelled. 3: flips and falls labelled, stop sites, balanced targets.
-FORMAT_VERSION = 3
+#: 4: planned starts (replays), imported recorded runs, ``source_run`` in runs.parquet.
+FORMAT_VERSION = 4
 
 #: The files of a dataset folder (layout in :mod:`travlib.sim.dataset`) and the patches' dtype.
 TRAJECTORIES = "trajectories.parquet"
@@ -135,7 +136,8 @@ def _run_row(i: int, r: dict, lb: dict) -> dict:
             "sim_time_s": r["sim_time_s"], "n_poses": len(r["poses"]),
             "n_labelled": int(lb["labelled"].sum()),
             "n_invalid_patch": int((lb["labelled"] & ~lb["valid"]).sum()), "n_samples": int(keep.sum()),
-            "n_positive": int((keep & lb["label"]).sum()), "n_stop_sites": int(lb["site"].max() + 1)}
+            "n_positive": int((keep & lb["label"]).sum()), "n_stop_sites": int(lb["site"].max() + 1),
+            "source_run": str(r.get("source_run", ""))}
 
 
 def _samples_table(spec: DatasetSpec, rids, done: dict, labels: dict):
@@ -210,8 +212,14 @@ def _counts(run_rows: list[dict], done: dict, n_samples: int, n_poses: int) -> d
             "simulated_runs_total": len(done)}
 
 
-def _finish(spec, folder, terrains, by_name, done, labels, k, recording, wall_s) -> Dataset:
-    """Assemble the final files from runs ``0 .. k-1``, then write ``meta.json`` (last)."""
+def _finish(spec, folder, terrains, by_name, done, labels, k, recording, wall_s, extra_meta=None,
+            reference=None, patches: bool = True) -> Dataset:
+    """Assemble the final files from runs ``0 .. k-1``, then write ``meta.json`` (last).
+
+    ``extra_meta`` is merged into ``meta.json``; ``reference`` (poses of other runs with the
+    same run ids, e.g. the recorded runs a replay follows) is drawn in the recording too; without
+    ``patches`` no ``patches.npy`` is written (a replay judged on trajectories only).
+    """
     import pyarrow as pa
 
     rids = list(range(k))
@@ -222,17 +230,17 @@ def _finish(spec, folder, terrains, by_name, done, labels, k, recording, wall_s)
     _write_parquet(folder / RUNS, pa.Table.from_pylist(run_rows), file_meta)
     samples = _samples_table(spec, rids, done, labels)
     _write_parquet(folder / SAMPLES, samples, file_meta)
-    _write_patches(folder / PATCHES, samples, spec, lambda i: by_name[done[i]["terrain"]])
+    if patches:
+        _write_patches(folder / PATCHES, samples, spec, lambda i: by_name[done[i]["terrain"]])
     if recording:
         from ..rerun_log import log_batch
-        from ..robots import get_robot
 
-        rb = get_robot(spec.robot)
+        rb = spec.robot_spec
         pose_class = np.concatenate([np.where(labels[i]["keep"], labels[i]["label"].astype(np.int8), -1)
                                      for i in rids])
         log_batch(folder / RECORDING, terrains, traj.to_pandas(), pose_class,
                   robot_size_m=(rb.length_m, rb.width_m, rb.height_m), recording_id=config_hash(spec),
-                  name=f"travlib dataset {spec.name}")
+                  name=f"travlib dataset {spec.name}", reference=reference)
     terrain_info = [{"name": hm.name, "file": f"terrains/{hm.name}.tif", "resolution_m": hm.resolution_m,
                      "shape_px": list(hm.shape), "family": hm.meta.get("family")} for hm in terrains]
     meta = describe(spec, kind="dataset", format=FORMAT_VERSION, name=spec.name, label_kind=spec.label_kind,
@@ -245,7 +253,9 @@ def _finish(spec, folder, terrains, by_name, done, labels, k, recording, wall_s)
                     terrains=terrain_info, resolution_m=sorted({hm.resolution_m for hm in terrains}),
                     counts=_counts(run_rows, done, samples.num_rows, traj.num_rows),
                     wall_seconds=round(wall_s, 3),
-                    files=[TRAJECTORIES, RUNS, SAMPLES, PATCHES] + ([RECORDING] if recording else []))
+                    files=[TRAJECTORIES, RUNS, SAMPLES] + ([PATCHES] if patches else [])
+                    + ([RECORDING] if recording else []),
+                    **(extra_meta or {}))
     write_json(folder / META, meta)
     return load_dataset(folder, spec)
 
@@ -263,8 +273,9 @@ class Dataset:
         ``meta.json``: the spec (``meta["config"]``), counts, robot, patch size, T, d, version.
     samples : pandas.DataFrame
         One row per sample (``run_id, terrain, t_s, x_m, y_m, yaw_rad, label, ...``), in patch order.
-    patches : numpy.ndarray
-        ``(N, size_px, size_px)`` float16 read-only memmap, frame of :mod:`travlib.patches`.
+    patches : numpy.ndarray or None
+        ``(N, size_px, size_px)`` float16 read-only memmap, frame of :mod:`travlib.patches`
+        (``None`` for a dataset written without patches).
     """
 
     folder: Path
@@ -385,6 +396,8 @@ def load_dataset(folder, spec: DatasetSpec | None = None) -> Dataset:
         if not (folder / f).exists():
             raise TravlibError(f"{folder} is missing {f}; delete the folder and generate it again")
     samples = pd.read_parquet(folder / SAMPLES)
+    if PATCHES not in meta["files"]:
+        return Dataset(folder=folder, meta=meta, samples=samples, patches=None)
     patches = np.load(folder / PATCHES, mmap_mode="r")
     m = meta["patch"]["size_px"]
     if patches.shape != (len(samples), m, m) or len(samples) != meta["counts"]["samples"]:

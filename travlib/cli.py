@@ -19,8 +19,8 @@ from . import __version__
 from .errors import TravlibError
 
 #: Modules whose ``register(subparsers)`` adds commands, in ``--help`` order.
-COMMAND_MODULES = ["travlib.cli", "travlib.sim.cli", "travlib.classify.cli", "travlib.mapping.cli",
-                   "travlib.plan.cli"]
+COMMAND_MODULES = ["travlib.cli", "travlib.sim.cli", "travlib.recorded.cli", "travlib.classify.cli",
+                   "travlib.mapping.cli", "travlib.plan.cli"]
 
 
 def add_heightmap_source_args(parser: argparse.ArgumentParser) -> None:
@@ -66,10 +66,10 @@ def _cmd_info(args: argparse.Namespace) -> int:
 
 
 def _cmd_maps(args: argparse.Namespace) -> int:
-    from .maps import REAL_MAPS
+    from .maps import GAZEBO_MAPS, REAL_MAPS
 
-    for m in REAL_MAPS.values():
-        print(f"{m.name:12s} {m.resolution_m:.4f} m/px  range {m.height_range_m:g} m  {m.description}")
+    for m in [*REAL_MAPS.values(), *GAZEBO_MAPS.values()]:
+        print(f"{m.name:20s} {m.resolution_m:.4f} m/px  range {m.height_range_m:g} m  {m.description}")
     return 0
 
 

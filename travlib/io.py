@@ -181,10 +181,10 @@ def read_heightmap(source: str | Path, resolution_m: float | None = None,
     GeoTIFF and registered names take their scale from the file or the registry
     (giving a resolution there is an error, to avoid silently rescaling).
     """
-    from .maps import REAL_MAPS, load_map
+    from .maps import REAL_MAPS, load_map, registered_map
 
     text = str(source)
-    if text in REAL_MAPS:
+    if registered_map(text) is not None:
         if resolution_m is not None or height_range_m is not None:
             raise HeightmapError(f"{text} is a registered map with a known scale; "
                                  "do not pass a resolution or height range")

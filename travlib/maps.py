@@ -18,6 +18,11 @@ eth_asl        0.02        0.739174    8 (smoothed)     indoor lab; pixel 0 = no
 slope          0.02        2.5         8 (smoothed)     grass slope + ramp; NaN outside its mask
 bars           10/513      1.0         16               floor with 3/6/12 cm bars; 1 m wall frame
 =============  ==========  ==========  ===============  ===========================================
+
+:data:`GAZEBO_MAPS` registers, as ``gazebo_<terrain>``, the 8 procedural terrains of the
+authors' own Gazebo runs that travlib ships (``travlib/data/gazebo/``, with the runs: see
+:mod:`travlib.recorded`): 513 px over 10 m (10/512 m/px) with the height of their Gazebo
+``.world`` files (which is not what Gazebo made of every image: chapter 4 fits it).
 """
 
 from __future__ import annotations
@@ -59,6 +64,8 @@ class RealMap:
         PNG whose alpha channel is 0 outside the valid area.
     description : str
         One line for tables.
+    folder : str
+        Folder of ``travlib/data`` holding the file.
     """
 
     name: str
@@ -71,6 +78,7 @@ class RealMap:
     nodata_value: int | None = None
     mask_file: str | None = None
     description: str = ""
+    folder: str = "maps"
 
     @property
     def quantum_m(self) -> float:
@@ -95,9 +103,24 @@ REAL_MAPS: dict[str, RealMap] = {m.name: m for m in [
 ]}
 
 
-def map_file(filename: str):
-    """A traversable resource for a file shipped in ``travlib/data/maps``."""
-    return resources.files("travlib") / "data" / "maps" / filename
+#: The paper's Gazebo training terrains shipped with their runs (``travlib/data/gazebo``), by name;
+#: heights from the ``.world`` files (``<size>10 10 H</size>``).
+GAZEBO_WORLD_HEIGHTS_M = {"bars1": 0.3, "bumps1": 0.5, "custom1": 1.0, "gravelpit1": 3.0, "holes1": 1.0,
+                          "rails1": 1.0, "slope_rocks1": 1.0, "steps1": 0.5}
+GAZEBO_MAPS: dict[str, RealMap] = {f"gazebo_{t}": RealMap(
+    f"gazebo_{t}", f"{t}.png", 10 / 512, h, "Gazebo runs", folder="gazebo",
+    description=f"the paper's Gazebo terrain {t} (10 m, {h:g} m high in its .world file)")
+    for t, h in GAZEBO_WORLD_HEIGHTS_M.items()}
+
+
+def registered_map(name: str) -> RealMap | None:
+    """The :class:`RealMap` registered as ``name`` (a real map or a Gazebo terrain), or ``None``."""
+    return REAL_MAPS.get(name) or GAZEBO_MAPS.get(name)
+
+
+def map_file(filename: str, folder: str = "maps"):
+    """A traversable resource for a file shipped in ``travlib/data/<folder>``."""
+    return resources.files("travlib") / "data" / folder / filename
 
 
 def smooth_nan(z: np.ndarray, sigma_px: float) -> np.ndarray:
@@ -122,11 +145,11 @@ def load_map(name: str) -> Heightmap:
     HeightmapError
         For a name that is not registered (the message lists the names).
     """
-    try:
-        spec = REAL_MAPS[name]
-    except KeyError:
-        raise HeightmapError(f"unknown map {name!r}; registered maps: {', '.join(REAL_MAPS)}") from None
-    with resources.as_file(map_file(spec.file)) as path:
+    spec = registered_map(name)
+    if spec is None:
+        raise HeightmapError(f"unknown map {name!r}; registered maps: {', '.join(REAL_MAPS)}, "
+                             f"{', '.join(GAZEBO_MAPS)}")
+    with resources.as_file(map_file(spec.file, spec.folder)) as path:
         hm = load_png(path, spec.resolution_m, spec.height_range_m, name=name, nodata_value=spec.nodata_value)
     z = np.array(hm.heights_m)
     if spec.mask_file is not None:
@@ -138,5 +161,6 @@ def load_map(name: str) -> Heightmap:
     if spec.smooth_sigma_px > 0:
         z = smooth_nan(z, spec.smooth_sigma_px)
     meta = {**hm.meta, "dataset": spec.dataset, "smooth_sigma_px": spec.smooth_sigma_px,
-            "attribution": "travlib/data/maps/ATTRIBUTION.md"}
+            "attribution": f"travlib/data/{spec.folder}/"
+                           f"{'ATTRIBUTION' if spec.folder == 'maps' else 'README'}.md"}
     return Heightmap(z, spec.resolution_m, name=name, meta=meta)

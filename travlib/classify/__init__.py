@@ -24,7 +24,7 @@ Evaluation
     :func:`check_targets` / :func:`missed_targets` (the issue's targets, and the evidence behind
     each miss), :func:`compare_models` (two models' AUCs and whether their intervals separate),
     :data:`PAPER_TABLE_I`, :data:`PAPER_TURNABILITY`, :func:`bars_test` (the Bars test in
-    simulation), :func:`train_suite` (every model of chapter 4); the metrics of
+    simulation), :func:`train_suite` (every model of chapter 5); the metrics of
     :mod:`travlib.classify._metrics` (:func:`score`, :func:`expected_calibration_error`,
     :func:`reliability_curve`, :func:`fit_temperature`).
 Plots
@@ -69,6 +69,7 @@ from ._evaluate import (
     compare_models,
     evaluate,
     evaluation_table,
+    pooled_scores,
     missed_targets,
     predict_dataset,
     table_i,
@@ -101,7 +102,7 @@ __all__ = ["BaselineConfig", "BaselineModel", "CALIBRATIONS", "CNNConfig", "CNNM
            "SHIPPED_FILES", "SUITE", "SplitConfig", "TABLE_I_DATASETS", "TrainingSplit",
            "TraversabilityNet", "TurnCNNConfig", "TurnCNNModel", "bars_test", "bootstrap_ci",
            "calibration_alternatives", "calibration_table", "check_targets", "compare_models",
-           "describe_patches", "evaluate", "evaluation_table",
+           "describe_patches", "evaluate", "evaluation_table", "pooled_scores",
            "expected_calibration_error", "find_bars", "fit_temperature", "fit_temperature_bias",
            "geometric_features",
            "hog_features", "load_model", "make_model", "make_split", "missed_targets", "model_class",

@@ -2,7 +2,7 @@
 
 :func:`evaluate` scores one model on datasets (one view: balanced or natural) in the shape
 of ``travlib evaluate --json``; :func:`evaluation_table` scores several models on several
-datasets in both views, predicting each (model, dataset) pair once, for chapter 4. Every
+datasets in both views, predicting each (model, dataset) pair once, for chapter 5. Every
 row carries ACC and AUC with 95 % bootstrap intervals over runs and the ECE
 (:func:`~travlib.classify._metrics.score`). The paper's figures are
 :data:`PAPER_TABLE_I` and :data:`PAPER_TURNABILITY` (from ``MANIFEST.md`` / Table I).
@@ -131,6 +131,26 @@ def evaluate(model: Model | None, datasets, *, balanced: bool = False, n_boot: i
     names = sorted({model_name(m, f"shipped:{m.kind}") for m in models}) if model is None else None
     return {"model": name or (", ".join(names) if names else model_name(model)),
             "view": "balanced" if balanced else "natural", "datasets": rows}
+
+
+def pooled_scores(model: Model | None, datasets, *, n_boot: int = 1000, seed: int = 0):
+    """ACC, AUC (95 % bootstrap intervals over runs) and ECE of ``model`` on each dataset (natural
+    view) and on all of them pooled (the samples of every dataset together, runs kept apart): a
+    :class:`pandas.DataFrame` with one row per dataset and a last row ``pooled``."""
+    import pandas as pd
+
+    from ._data import resolve_dataset
+
+    datasets = [resolve_dataset(d) for d in (datasets if isinstance(datasets, (list, tuple)) else [datasets])]
+    preds: dict = {}
+    res = evaluate(model, datasets, n_boot=n_boot, seed=seed, predictions=preds)
+    rows = {nm: r for nm, r in res["datasets"].items()}
+    y = np.concatenate([ds.labels for ds in datasets])
+    p = np.concatenate([preds[nm] for nm in _unique_names(datasets)])
+    groups = np.concatenate([k * 1_000_000 + ds.samples["run_id"].to_numpy() for k, ds in enumerate(datasets)])
+    rows["pooled"] = score(y, p, groups, n_boot=n_boot, rng=np.random.default_rng(seed))
+    keep = ["n", "runs", "positive_fraction", "acc", "acc_ci", "auc", "auc_ci", "ece"]
+    return pd.DataFrame({nm: {k: r.get(k) for k in keep} for nm, r in rows.items()}).T
 
 
 def evaluation_table(models: dict[str, Model], datasets, *, views=("balanced", "natural"), n_boot: int = 1000,

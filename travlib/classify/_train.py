@@ -112,7 +112,7 @@ def train_model(kind: str, datasets, config=None, *, progress: bool = True, cach
     return load_model(folder / MODEL_FILE)
 
 
-#: The models of chapter 4 and Table I: display name -> (kind, config changes).
+#: The models of chapter 5 and Table I: display name -> (kind, config changes).
 SUITE = {"CNN": ("cnn", {}), "CNN (paper net)": ("cnn", {"offset_invariant": False, "optimizer": "adadelta"}),
          "FB": ("hog-rf", {}),
          "GEO": ("geometric", {}), "BL": ("baseline", {})}

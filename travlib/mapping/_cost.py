@@ -1,4 +1,4 @@
-"""Short measurements of what each stage costs on this machine (chapter 6, paper Sec. IV-D).
+"""Short measurements of what each stage costs on this machine (chapter 7, paper Sec. IV-D).
 
 Every function here runs in seconds, so a book build can measure the machine it
 runs on; the long, repeated measurements are the scripts under ``benchmarks/``

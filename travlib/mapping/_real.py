@@ -6,7 +6,7 @@ shipped model gives a new map. :func:`dataset_agreement` looks the map up at the
 poses of a real-map dataset (the robot simulated on that same heightmap) and
 scores it against the simulated labels, beside the model evaluated on the
 dataset's own patches (the exact poses). :func:`directional_slope` and
-:func:`roughness` give the terrain quantities chapter 5 bins the maps by.
+:func:`roughness` give the terrain quantities chapter 6 bins the maps by.
 """
 
 from __future__ import annotations

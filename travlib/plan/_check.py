@@ -401,7 +401,7 @@ class PlanCheck:
         return out
 
     def verdict(self, **calibration_kw) -> dict:
-        """Whether the paths are calibrated and, if not, what is at fault (chapter 7's reading).
+        """Whether the paths are calibrated and, if not, what is at fault (chapter 8's reading).
 
         ``scores``: :func:`calibration_summary` of three ways to score a path, the product of the
         predicted edge probabilities (the planner's), the product of the edges' observed rates

@@ -1,0 +1,66 @@
+"""Recorded runs: trajectories logged outside travlib, as data, and travlib's robot held against them.
+
+A recorded run is a robot's trajectory on a known heightmap, from another simulator (the
+paper's own Gazebo runs, shipped in ``travlib/data/gazebo``) or a real robot's log. This
+subpackage reads them (:func:`read_runs`: travlib's table format, documented in
+:mod:`travlib.recorded._table`, or the authors' published CSV format,
+:mod:`travlib.recorded._paper`), labels them as datasets (:func:`import_runs`,
+``travlib import-runs``), replays each run with travlib's robot from the recorded pose
+(:func:`replay`, ``travlib replay``) and fits the robot's parameters to recorded runs
+(:func:`fit_robot`, ``travlib fit-robot``).
+
+It uses :mod:`travlib.sim` (runs, labels, datasets) and the heightmap readers; nothing
+below it imports it.
+"""
+
+from ._height import HeightFit, fit_height_scale, rest_height_m, wheel_rest_height_m
+from ._import import FORMATS, ImportReport, import_runs, imported_runs, read_runs, turn_window_for
+from ._paper import LANDING_S, ROW_PERIOD_S, read_paper_gazebo
+from ._report import paper_runs_table, parting_runs, plot_replay_pairs, replay_table
+from ._replay import REPORT_KEYS, ReplayReport, load_report, replay
+from ._shipped import (
+    PAPER_START_S,
+    PAPER_TERRAINS,
+    PAPER_TURN_TERRAINS,
+    cached_replay,
+    paper_dataset,
+    paper_height_scales,
+    paper_runs_file,
+    robot_file,
+)
+from ._table import POSE_COLUMNS, RUN_MODES, TABLE_COLUMNS, RecordedRun, Skipped, read_table, write_table
+
+__all__ = ["paper_runs_table", "parting_runs", "plot_replay_pairs", "replay_table", 
+    "PAPER_START_S",
+    "PAPER_TERRAINS",
+    "PAPER_TURN_TERRAINS",
+    "cached_replay",
+    "paper_dataset",
+    "paper_height_scales",
+    "paper_runs_file",
+    "robot_file",
+    "FORMATS",
+    "HeightFit",
+    "ImportReport",
+    "LANDING_S",
+    "POSE_COLUMNS",
+    "ROW_PERIOD_S",
+    "RUN_MODES",
+    "REPORT_KEYS",
+    "RecordedRun",
+    "ReplayReport",
+    "Skipped",
+    "load_report",
+    "replay",
+    "TABLE_COLUMNS",
+    "fit_height_scale",
+    "import_runs",
+    "imported_runs",
+    "read_paper_gazebo",
+    "read_runs",
+    "read_table",
+    "rest_height_m",
+    "wheel_rest_height_m",
+    "turn_window_for",
+    "write_table",
+]

@@ -1,0 +1,98 @@
+"""Tables and pictures of recorded runs and their replays (chapter 4)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+
+from ..maps import GAZEBO_WORLD_HEIGHTS_M
+
+
+def paper_runs_table(robot="p3at") -> pd.DataFrame:
+    """One row per shipped terrain: straight and turn runs, the ``.world`` height, the height scale
+    used and where it comes from (with the fit's residuals)."""
+    from importlib.resources import as_file
+
+    from ._shipped import PAPER_TERRAINS, PAPER_TURN_TERRAINS, paper_height_scales, paper_runs_file
+    from ._table import read_table
+
+    scales = paper_height_scales(robot)
+    rows = []
+    for t in PAPER_TERRAINS:
+        n = {}
+        for kind in ("straight", "turn"):
+            if kind == "turn" and t not in PAPER_TURN_TERRAINS:
+                n[kind] = 0
+                continue
+            with as_file(paper_runs_file(t, kind)) as f:
+                n[kind] = len(read_table(f)[0])
+        s = scales[t]
+        fit = s.get("fit", {})
+        rows.append({"terrain": t, "straight runs": n["straight"], "turn runs": n["turn"],
+                     ".world height [m]": GAZEBO_WORLD_HEIGHTS_M[t], "height scale": s["scale"],
+                     "residual at 1 [mm]": None if not fit else round(1000 * fit["rms_at_1_m"], 1),
+                     "residual fitted [mm]": None if not fit else round(1000 * fit["rms_m"], 1)})
+    return pd.DataFrame(rows).set_index("terrain")
+
+
+def replay_table(reports: dict) -> pd.DataFrame:
+    """Per terrain (and pooled), for each labelled replay report: rated runs, run-outcome agreement,
+    label agreement and the non-traversable fraction recorded / simulated."""
+    frames = {}
+    for label, rep in reports.items():
+        rows = {}
+        for t, v in [*rep["per_terrain"].items(), ("pooled", rep)]:
+            nt = v["non_traversable_fraction"]
+            rows[t.removeprefix("gazebo_")] = {
+                "runs": v["rated"], "outcome agrees": v["run_agreement"], "labels agree": v["label_agreement"],
+                "NT recorded": nt["recorded"], "NT simulated": nt["simulated"],
+                "NT gap": None if nt["recorded"] is None or nt["simulated"] is None
+                else round(abs(nt["recorded"] - nt["simulated"]), 3)}
+        frames[label] = pd.DataFrame(rows).T
+    return pd.concat(frames, axis=1)
+
+
+def parting_runs(replay_dir, n: int = 4) -> pd.DataFrame:
+    """Up to ``n`` replayed runs where the two robots' outcomes differ (both kinds of disagreement,
+    largest final distance first), from a replay folder's ``replay_runs.parquet``."""
+    from pathlib import Path
+
+    from ._replay import RUNS_FILE
+
+    rows = pd.read_parquet(Path(replay_dir) / RUNS_FILE)
+    rows = rows[~rows["excluded"].astype(bool)]
+    differ = rows[rows["recorded_stopped"] != rows["simulated_stopped"]].sort_values("final_distance_m",
+                                                                                      ascending=False)
+    a = differ[differ["recorded_stopped"]].head((n + 1) // 2)
+    b = differ[~differ["recorded_stopped"]].head(n - len(a))
+    return pd.concat([a, b])
+
+
+def plot_replay_pairs(simulated, recorded: dict, rows: pd.DataFrame, axes, pad_m: float = 1.0):
+    """Draw each of ``rows`` (replayed runs) on its heightmap: the recorded path (blue) and travlib's
+    (orange) from the common start (a triangle), on ``axes`` (one per row).
+
+    ``recorded`` maps a terrain name to its recorded dataset.
+    """
+    from ..plot import plot_heightmap
+
+    traj = simulated.trajectories()
+    terrains = simulated.terrains()
+    for ax, (_, r) in zip(np.ravel(axes), rows.iterrows(), strict=False):
+        rec = recorded[r["terrain"]]
+        rt = rec.trajectories()
+        src = rec.runs().set_index("source_run").loc[r["run"], "run_id"]
+        p_rec = rt[rt["run_id"] == src]
+        p_sim = traj[traj["run_id"] == r["run_id"]]
+        x0, y0 = float(p_sim["x_m"].iloc[0]), float(p_sim["y_m"].iloc[0])
+        i0 = int(np.argmin(np.hypot(p_rec["x_m"] - x0, p_rec["y_m"] - y0)))
+        p_rec = p_rec.iloc[i0:]
+        plot_heightmap(terrains[r["terrain"]], ax=ax, colorbar=False, cmap="gray")
+        ax.plot(p_rec["x_m"], p_rec["y_m"], color="tab:blue", lw=2, label="Gazebo (recorded)")
+        ax.plot(p_sim["x_m"], p_sim["y_m"], color="tab:orange", lw=2, label="travlib (replay)")
+        ax.plot([x0], [y0], marker=(3, 0, np.degrees(p_sim["yaw_rad"].iloc[0]) - 90), color="lime", ms=12, ls="")
+        ax.set(xlim=(x0 - pad_m, x0 + pad_m), ylim=(y0 - pad_m, y0 + pad_m),
+               title=f"{r['terrain'].removeprefix('gazebo_')} {r['run'].removesuffix('.csv')}\n"
+                     f"Gazebo {'stopped' if r['recorded_stopped'] else 'moving'}, "
+                     f"travlib {'stopped' if r['simulated_stopped'] else 'moving'}")
+    return axes

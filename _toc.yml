@@ -7,13 +7,14 @@ parts:
       - file: book/01_terrain
       - file: book/02_simulation
       - file: book/03_labelling
+      - file: book/04_gazebo
   - caption: Learning
     chapters:
-      - file: book/04_classifiers
+      - file: book/05_classifiers
   - caption: Maps
     chapters:
-      - file: book/05_real_maps
-      - file: book/06_cost
+      - file: book/06_real_maps
+      - file: book/07_cost
   - caption: Planning
     chapters:
-      - file: book/07_planning
+      - file: book/08_planning

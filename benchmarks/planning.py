@@ -5,7 +5,7 @@ Targets (issue 9): on Quarry (30.4 m x 30.4 m, about 200k existing nodes of the 
 the reachability map from a start in at most 0.5 s, on one core (the numba kernels are
 single-threaded).
 
-Measured for the two start/goal pairs of chapter 7 and for ``--pairs`` random pairs
+Measured for the two start/goal pairs of chapter 8 and for ``--pairs`` random pairs
 (start and goal on known nodes, ``--min-distance`` to ``--max-distance`` apart):
 
 * ``heuristics_s``: the two single-objective backward searches (exact length and

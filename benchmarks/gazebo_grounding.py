@@ -26,13 +26,21 @@ import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
 RESULTS = ROOT / "benchmarks" / "results" / "gazebo_grounding.json"
-KEEP = ("rated", "run_agreement", "label_agreement", "non_traversable_fraction", "disagreements",
-        "mean_final_distance_m")
+KEEP = (
+    "rated",
+    "run_agreement",
+    "label_agreement",
+    "non_traversable_fraction",
+    "disagreements",
+    "mean_final_distance_m",
+)
 
 
 def summary(rep: dict) -> dict:
-    return {**{k: rep[k] for k in KEEP}, "per_terrain": {t: {k: v[k] for k in KEEP}
-                                                         for t, v in rep["per_terrain"].items()}}
+    return {
+        **{k: rep[k] for k in KEEP},
+        "per_terrain": {t: {k: v[k] for k in KEEP} for t, v in rep["per_terrain"].items()},
+    }
 
 
 def own_runs_ceiling(replay_ds, workers: int) -> dict:
@@ -46,14 +54,28 @@ def own_runs_ceiling(replay_ds, workers: int) -> dict:
         dirs = []
         for k, t in enumerate(replay_ds.meta["terrains"]):
             ids = runs.loc[runs["terrain"] == t["name"], "run_id"]
-            recs = [RecordedRun(str(i), traj[traj["run_id"] == i][["t_s", "x_m", "y_m", "z_m", "roll_rad",
-                                                                     "pitch_rad", "yaw_rad"]].reset_index(drop=True))
-                    for i in ids]
+            recs = [
+                RecordedRun(
+                    str(i),
+                    traj[traj["run_id"] == i][
+                        ["t_s", "x_m", "y_m", "z_m", "roll_rad", "pitch_rad", "yaw_rad"]
+                    ].reset_index(drop=True),
+                )
+                for i in ids
+            ]
             path = write_table(recs, Path(tmp) / f"{k}.parquet")
             import_runs([path], str(replay_ds.folder / t["file"]), Path(tmp) / f"rec{k}", recording=False)
             dirs.append(Path(tmp) / f"rec{k}")
-        rep = replay(dirs, Path(tmp) / "again", start_s=0.0, physics={"ground_texture_seed": 1}, workers=workers,
-                     progress=False, recording=False, patches=False)
+        rep = replay(
+            dirs,
+            Path(tmp) / "again",
+            start_s=0.0,
+            physics={"ground_texture_seed": 1},
+            workers=workers,
+            progress=False,
+            recording=False,
+            patches=False,
+        )
         return summary(rep.to_dict())
 
 
@@ -74,7 +96,9 @@ def bars_trials(offsets=(-0.2, -0.1, 0.0, 0.1, 0.2)) -> dict:
             crossed = bool(np.any(c["sign"] * (p["y_m"].to_numpy() - c["far_m"]) > 0.25))
             key = f"{c['height_m']:.2f} m {c['case']}"
             out.setdefault(key, []).append(crossed)
-    return {k: {"trials": len(v), "crossed_fraction": round(float(np.mean(v)), 3)} for k, v in sorted(out.items())}
+    return {
+        k: {"trials": len(v), "crossed_fraction": round(float(np.mean(v)), 3)} for k, v in sorted(out.items())
+    }
 
 
 def main() -> None:
@@ -86,8 +110,14 @@ def main() -> None:
     args = ap.parse_args()
 
     from travlib.classify import load_model, pooled_scores, shipped_model
-    from travlib.recorded import (PAPER_TERRAINS, PAPER_TURN_TERRAINS, cached_replay, paper_dataset,
-                                  paper_height_scales, robot_file)
+    from travlib.recorded import (
+        PAPER_TERRAINS,
+        PAPER_TURN_TERRAINS,
+        cached_replay,
+        paper_dataset,
+        paper_height_scales,
+        robot_file,
+    )
     from travlib.recorded._fit import fit_robot
     from travlib.sim import get_robot
     from travlib.sim.robots import load_robot_file
@@ -101,8 +131,9 @@ def main() -> None:
     out: dict = {"height_scales": {t: v["scale"] for t, v in paper_height_scales().items()}, "replays": {}}
     for label, robot, physics in (("before", before, before_physics), ("after", after, None)):
         for kind, data in (("straight", straight), ("turn", turns)):
-            rep, ds = cached_replay(data, robot=robot, physics=physics, workers=args.workers, recording=False,
-                                    patches=False)
+            rep, ds = cached_replay(
+                data, robot=robot, physics=physics, workers=args.workers, recording=False, patches=False
+            )
             out["replays"][f"{label}_{kind}"] = summary(rep)
             if label == "after" and kind == "straight":
                 after_ds = ds
@@ -114,8 +145,10 @@ def main() -> None:
     turn = pooled_scores(shipped_model("turn-cnn"), turns, n_boot=200)
     out["cnn_auc"] = {k.removeprefix("gazebo_"): v for k, v in cnn["auc"].items()}
     out["turn_cnn_auc"] = {k.removeprefix("gazebo_").removesuffix("_turn"): v for k, v in turn["auc"].items()}
-    for key, path, data in (("cnn_auc_before", args.old_cnn, straight), ("turn_cnn_auc_before", args.old_turn_cnn,
-                                                                         turns)):
+    for key, path, data in (
+        ("cnn_auc_before", args.old_cnn, straight),
+        ("turn_cnn_auc_before", args.old_turn_cnn, turns),
+    ):
         if path:
             s = pooled_scores(load_model(path), data, n_boot=50)
             out[key] = {k.removeprefix("gazebo_").removesuffix("_turn"): v for k, v in s["auc"].items()}
@@ -129,8 +162,19 @@ def main() -> None:
             dirs = [d.folder for d in straight]
             res = fit_robot(dirs, robot=robot, physics=physics, workers=args.workers, progress=True)
             d = res.to_dict()
-            out["fits"][label] = {k: d[k] for k in ("changed", "physics", "train_terrains", "holdout_terrains",
-                                                    "before", "after", "evaluations", "wall_seconds")}
+            out["fits"][label] = {
+                k: d[k]
+                for k in (
+                    "changed",
+                    "physics",
+                    "train_terrains",
+                    "holdout_terrains",
+                    "before",
+                    "after",
+                    "evaluations",
+                    "wall_seconds",
+                )
+            }
             out["fits"][label]["train_terrains"] = [Path(p).name for p in d["train_terrains"]]
             out["fits"][label]["holdout_terrains"] = [Path(p).name for p in d["holdout_terrains"]]
             print(f"fit from {label}: {time.perf_counter() - t0:.0f} s", flush=True)

@@ -331,3 +331,32 @@ def test_fit_robot_writes_a_loadable_robot_file(flat_file, own_runs, tmp_path, c
     assert spec.name == "p3at-fitted" and (tmp_path / "fit.toml.json").exists()
     rc = cli.main(["fit-robot", *dirs, "--out", str(tmp_path / "f.toml"), "--params", "wings"])
     assert rc == 2 and "unknown fit parameter wings" in capsys.readouterr().err
+
+
+def test_replay_of_turn_runs_compares_turn_labels(flat_file, tmp_path):
+    """Turn-in-place runs of travlib's robot, recorded and replayed: the turn labels agree."""
+    hm = read_heightmap(flat_file, resolution_m=0.02)
+    runs = []
+    for i, (x, mode) in enumerate([(1.2, "turn_ccw"), (1.5, "turn_cw"), (1.8, "turn_ccw")]):
+        p = simulate_run(hm, (x, 1.5, 0.3), RunConfig(), mode=mode).poses
+        runs.append(RecordedRun(f"t{i}", p[["t_s", "x_m", "y_m", "z_m", "roll_rad", "pitch_rad", "yaw_rad"]],
+                                mode=mode))
+    path = write_table(runs, tmp_path / "turns.csv")
+    rep = import_runs([path], str(flat_file), tmp_path / "rec", resolution_m=0.02, recording=False)
+    assert rep.dataset.meta["label_kind"] == "turnable" and rep.dataset.labels.all()
+    d = replay(tmp_path / "rec", tmp_path / "sim", start_s=0.0, workers=1, progress=False,
+               recording=False).to_dict()
+    assert d["mode"] == "turn" and d["rated"] == 3 and d["run_agreement"] == 1.0
+    assert d["non_traversable_fraction"] == {"recorded": 0.0, "simulated": 0.0}
+
+
+def test_replay_refuses_what_is_not_recorded_runs(flat_file, tmp_path, capsys):
+    rc = cli.main(["simulate", "--set", str(flat_file), "--resolution", "0.02", "--runs", "1", "--max-duration",
+                   "2", "--workers", "1", "--out", str(tmp_path / "sim"), "--json"])
+    assert rc == 0
+    capsys.readouterr()
+    for target, message in ((tmp_path / "sim", "is not a dataset of recorded runs"),
+                            (tmp_path / "nothing", "is not a travlib dataset")):
+        rc = cli.main(["replay", str(target), "--out", str(tmp_path / "r"), "--json"])
+        err = capsys.readouterr().err.strip()
+        assert rc == 2 and message in err and "\n" not in err

@@ -108,7 +108,8 @@ def test_robot_file_round_trip_toml_and_yaml(tmp_path):
     assert 'base = "p3at"' in text and "mass_kg = 10.0" in text and "track_width_m" not in text
     back, physics = load_robot_file(path)
     assert back == spec and physics == {"ground_roughness_m": 0.002}
-    (tmp_path / "light.yaml").write_text("base: p3at\nname: yl\nwheel_friction: 0.9\nphysics:\n  crop: false\n")
+    (tmp_path / "light.yaml").write_text("base: p3at\nname: yl\nwheel_friction: 0.9\n"
+                                          "physics:\n  crop: false\n")
     y, yp = load_robot_file(tmp_path / "light.yaml")
     assert y.name == "yl" and y.wheel_friction == 0.9 and yp == {"crop": False}
     assert get_robot(str(path)) == spec                           # a file name is a robot too
@@ -121,7 +122,6 @@ def test_robot_file_round_trip_toml_and_yaml(tmp_path):
     ('base = "p4at"\n', "base 'p4at' is not a registered robot"),
     ('base = "p3at"\nurdf = "nowhere.urdf"\n', "nowhere.urdf does not exist"),
     ('base = "p3at"\nmass_kg = -1.0\n', "mass_kg must be a positive number"),
-    ('base = "p3at"\n[physics]\nwarp = 9\n', "unknown [physics] key warp"),
     ('base = "p3at"\nmass_kg = \n', "cannot read robot file"),
 ])
 def test_bad_robot_files_are_one_clear_error(tmp_path, text, message):
@@ -129,6 +129,15 @@ def test_bad_robot_files_are_one_clear_error(tmp_path, text, message):
     path.write_text(text)
     with pytest.raises(TravlibError, match=message.replace("[", r"\[").replace("]", r"\]")):
         load_robot_file(path)
+
+
+def test_unknown_physics_keys_of_a_robot_file_are_refused(tmp_path):
+    from travlib.sim.run import robot_from_arg
+
+    path = tmp_path / "bad.toml"
+    path.write_text('base = "p3at"\n[physics]\nwarp = 9\n')
+    with pytest.raises(TravlibError, match=r"unknown \[physics\] key warp"):
+        robot_from_arg(str(path))
 
 
 def test_a_robot_whose_urdf_cannot_be_simulated_is_one_line_exit_2(tmp_path, capsys):
@@ -145,7 +154,8 @@ def test_a_robot_whose_urdf_cannot_be_simulated_is_one_line_exit_2(tmp_path, cap
         with pytest.raises(TravlibError, match=message):
             simulate_run(hm, (1.0, 1.0, 0.0), RunConfig(robot=str(robot), max_duration_s=1.0))
         rc = cli.main(["simulate", "--set", str(tmp_path / "flat.npy"), "--resolution", "0.02", "--runs", "1",
-                       "--robot", str(robot), "--workers", "1", "--out", str(tmp_path / f"d_{name}"), "--json"])
+                       "--robot", str(robot), "--workers", "1", "--out", str(tmp_path / f"d_{name}"),
+                       "--json"])
         err = capsys.readouterr().err.strip().splitlines()
         assert rc == 2 and err[-1].startswith("travlib: error:") and message in err[-1]
 
@@ -159,7 +169,8 @@ def test_simulate_takes_a_robot_file(tmp_path, capsys):
     robot = save_robot_file(dataclasses.replace(get_robot("p3at"), name="slow", max_wheel_torque_nm=1.0),
                             tmp_path / "slow.toml", physics={"ground_roughness_m": 0.0}, base="p3at")
     rc = cli.main(["simulate", "--set", str(tmp_path / "flat.npy"), "--resolution", "0.02", "--runs", "2",
-                   "--max-duration", "3", "--robot", str(robot), "--workers", "1", "--out", str(tmp_path / "d"),
+                   "--max-duration", "3", "--robot", str(robot), "--workers", "1",
+                   "--out", str(tmp_path / "d"),
                    "--json"])
     assert rc == 0 and json.loads(capsys.readouterr().out)["runs"] == 2
     ds = load_dataset(tmp_path / "d")

@@ -62,7 +62,8 @@ def test_flat_ground_drives_at_speed_and_is_traversable():
     speed = (late["x_m"].iloc[-1] - late["x_m"].iloc[0]) / (late["t_s"].iloc[-1] - late["t_s"].iloc[0])
     assert speed == pytest.approx(0.15, rel=0.10)
     assert abs(p["y_m"].iloc[-1] - 1.2) < 0.05 and np.abs(p["yaw_rad"]).max() < 0.05
-    assert p["z_m"].between(0.15, 0.17).all()
+    base = PROD.robot_spec.base_height_m                          # at rest on the flat ground and its texture
+    assert p["z_m"].between(base - 0.01, base + 0.01).all()
     lab = labels(r)
     assert len(lab) == len(p) - 20 and lab.all()
 
@@ -100,7 +101,7 @@ def test_climbs_a_3cm_step_and_stalls_at_5cm(config):
     r = simulate_run(STEP, (1.5, 1.2, 0.0), dataclasses.replace(config, max_duration_s=30.0))
     assert r.end_reason == "edge", r.end_detail
     assert r.poses["x_m"].iloc[-1] > 5.0
-    assert r.poses["z_m"].iloc[-1] == pytest.approx(0.03 + 0.16, abs=0.01)
+    assert r.poses["z_m"].iloc[-1] == pytest.approx(0.03 + config.robot_spec.base_height_m, abs=0.01)
     high = simulate_run(HIGH_STEP, (1.5, 1.2, 0.0), config)       # front wheels up, rear ones blocked
     assert high.end_reason == "timeout" and high.poses["x_m"].iloc[-1] < 2.5 + 0.2
 

@@ -69,8 +69,8 @@ from ._evaluate import (
     compare_models,
     evaluate,
     evaluation_table,
-    pooled_scores,
     missed_targets,
+    pooled_scores,
     predict_dataset,
     table_i,
 )

@@ -147,7 +147,8 @@ def pooled_scores(model: Model | None, datasets, *, n_boot: int = 1000, seed: in
     rows = {nm: r for nm, r in res["datasets"].items()}
     y = np.concatenate([ds.labels for ds in datasets])
     p = np.concatenate([preds[nm] for nm in _unique_names(datasets)])
-    groups = np.concatenate([k * 1_000_000 + ds.samples["run_id"].to_numpy() for k, ds in enumerate(datasets)])
+    groups = np.concatenate([k * 1_000_000 + ds.samples["run_id"].to_numpy()
+                             for k, ds in enumerate(datasets)])
     rows["pooled"] = score(y, p, groups, n_boot=n_boot, rng=np.random.default_rng(seed))
     keep = ["n", "runs", "positive_fraction", "acc", "acc_ci", "auc", "auc_ci", "ece"]
     return pd.DataFrame({nm: {k: r.get(k) for k in keep} for nm, r in rows.items()}).T

@@ -16,8 +16,8 @@ below it imports it.
 from ._height import HeightFit, fit_height_scale, rest_height_m, wheel_rest_height_m
 from ._import import FORMATS, ImportReport, import_runs, imported_runs, read_runs, turn_window_for
 from ._paper import LANDING_S, ROW_PERIOD_S, read_paper_gazebo
-from ._report import paper_runs_table, parting_runs, plot_replay_pairs, replay_table
 from ._replay import REPORT_KEYS, ReplayReport, load_report, replay
+from ._report import paper_runs_table, parting_runs, plot_replay_pairs, replay_table
 from ._shipped import (
     PAPER_START_S,
     PAPER_TERRAINS,
@@ -30,7 +30,7 @@ from ._shipped import (
 )
 from ._table import POSE_COLUMNS, RUN_MODES, TABLE_COLUMNS, RecordedRun, Skipped, read_table, write_table
 
-__all__ = ["paper_runs_table", "parting_runs", "plot_replay_pairs", "replay_table", 
+__all__ = ["paper_runs_table", "parting_runs", "plot_replay_pairs", "replay_table",
     "PAPER_START_S",
     "PAPER_TERRAINS",
     "PAPER_TURN_TERRAINS",

@@ -354,7 +354,7 @@ def replay(
 
     from ..sim.dataset import DatasetSpec, generate_dataset, load_dataset
     from ..sim.robots import get_robot
-    from ..sim.run import RunConfig
+    from ..sim.run import RunConfig, turn_window_s
 
     t0 = time.perf_counter()
     if isinstance(recorded_dirs, (str, Path)):
@@ -403,10 +403,14 @@ def replay(
         reference=rec_poses,
         patches=patches,
     )
-    windows = {}
-    for rid, st in enumerate(starts):
-        rec = recs[[i for i, r in enumerate(recs) for _ in r.meta["terrains"]][st.terrain_index]]
-        windows[rid] = _recorded_window(rec, st.source_run, run_cfg)
+    # the recorded turn windows, by source run (names are unique within a dataset, terrains across them)
+    recorded_windows = {}
+    for rec in recs:
+        recorded_windows.update({(t["name"], run): w for t in rec.meta["terrains"]
+                                 for run, w in rec.meta["recorded"].get("turn_windows", {}).items()})
+    names = [t for rec in recs for t in (x["name"] for x in rec.meta["terrains"])]
+    windows = {rid: recorded_windows.get((names[st.terrain_index], st.source_run), turn_window_s(run_cfg))
+               for rid, st in enumerate(starts)}
     rows = compare(starts, rec_poses, sim, recorded_windows=windows)
     report = ReplayReport(
         rows=rows,
@@ -427,14 +431,6 @@ def replay(
     with atomic_write(Path(sim.folder) / REPORT_FILE, "w") as fh:
         json.dump(report.to_dict(), fh, indent=2, sort_keys=True, default=float)
     return report
-
-
-def _recorded_window(rec, source_run: str, config) -> float:
-    """The turn window of a recorded turn run (its import's rule: the commanded rate if known)."""
-    from ..sim.run import turn_window_s
-
-    windows = rec.meta["recorded"].get("turn_windows", {})
-    return float(windows.get(source_run, turn_window_s(config)))
 
 
 def load_report(folder) -> dict:

@@ -28,10 +28,17 @@ def paper_runs_table(robot="p3at") -> pd.DataFrame:
                 n[kind] = len(read_table(f)[0])
         s = scales[t]
         fit = s.get("fit", {})
-        rows.append({"terrain": t, "straight runs": n["straight"], "turn runs": n["turn"],
-                     ".world height [m]": GAZEBO_WORLD_HEIGHTS_M[t], "height scale": s["scale"],
-                     "residual at 1 [mm]": None if not fit else round(1000 * fit["rms_at_1_m"], 1),
-                     "residual fitted [mm]": None if not fit else round(1000 * fit["rms_m"], 1)})
+        rows.append(
+            {
+                "terrain": t,
+                "straight runs": n["straight"],
+                "turn runs": n["turn"],
+                ".world height [m]": GAZEBO_WORLD_HEIGHTS_M[t],
+                "height scale": s["scale"],
+                "residual at 1 [mm]": None if not fit else round(1000 * fit["rms_at_1_m"], 1),
+                "residual fitted [mm]": None if not fit else round(1000 * fit["rms_m"], 1),
+            }
+        )
     return pd.DataFrame(rows).set_index("terrain")
 
 
@@ -44,10 +51,15 @@ def replay_table(reports: dict) -> pd.DataFrame:
         for t, v in [*rep["per_terrain"].items(), ("pooled", rep)]:
             nt = v["non_traversable_fraction"]
             rows[t.removeprefix("gazebo_")] = {
-                "runs": v["rated"], "outcome agrees": v["run_agreement"], "labels agree": v["label_agreement"],
-                "NT recorded": nt["recorded"], "NT simulated": nt["simulated"],
-                "NT gap": None if nt["recorded"] is None or nt["simulated"] is None
-                else round(abs(nt["recorded"] - nt["simulated"]), 3)}
+                "runs": v["rated"],
+                "outcome agrees": v["run_agreement"],
+                "labels agree": v["label_agreement"],
+                "NT recorded": nt["recorded"],
+                "NT simulated": nt["simulated"],
+                "NT gap": None
+                if nt["recorded"] is None or nt["simulated"] is None
+                else round(abs(nt["recorded"] - nt["simulated"]), 3),
+            }
         frames[label] = pd.DataFrame(rows).T
     return pd.concat(frames, axis=1)
 
@@ -61,8 +73,9 @@ def parting_runs(replay_dir, n: int = 4) -> pd.DataFrame:
 
     rows = pd.read_parquet(Path(replay_dir) / RUNS_FILE)
     rows = rows[~rows["excluded"].astype(bool)]
-    differ = rows[rows["recorded_stopped"] != rows["simulated_stopped"]].sort_values("final_distance_m",
-                                                                                      ascending=False)
+    differ = rows[rows["recorded_stopped"] != rows["simulated_stopped"]].sort_values(
+        "final_distance_m", ascending=False
+    )
     a = differ[differ["recorded_stopped"]].head((n + 1) // 2)
     b = differ[~differ["recorded_stopped"]].head(n - len(a))
     return pd.concat([a, b])
@@ -90,9 +103,14 @@ def plot_replay_pairs(simulated, recorded: dict, rows: pd.DataFrame, axes, pad_m
         plot_heightmap(terrains[r["terrain"]], ax=ax, colorbar=False, cmap="gray")
         ax.plot(p_rec["x_m"], p_rec["y_m"], color="tab:blue", lw=2, label="Gazebo (recorded)")
         ax.plot(p_sim["x_m"], p_sim["y_m"], color="tab:orange", lw=2, label="travlib (replay)")
-        ax.plot([x0], [y0], marker=(3, 0, np.degrees(p_sim["yaw_rad"].iloc[0]) - 90), color="lime", ms=12, ls="")
-        ax.set(xlim=(x0 - pad_m, x0 + pad_m), ylim=(y0 - pad_m, y0 + pad_m),
-               title=f"{r['terrain'].removeprefix('gazebo_')} {r['run'].removesuffix('.csv')}\n"
-                     f"Gazebo {'stopped' if r['recorded_stopped'] else 'moving'}, "
-                     f"travlib {'stopped' if r['simulated_stopped'] else 'moving'}")
+        ax.plot(
+            [x0], [y0], marker=(3, 0, np.degrees(p_sim["yaw_rad"].iloc[0]) - 90), color="lime", ms=12, ls=""
+        )
+        ax.set(
+            xlim=(x0 - pad_m, x0 + pad_m),
+            ylim=(y0 - pad_m, y0 + pad_m),
+            title=f"{r['terrain'].removeprefix('gazebo_')} {r['run'].removesuffix('.csv')}\n"
+            f"Gazebo {'stopped' if r['recorded_stopped'] else 'moving'}, "
+            f"travlib {'stopped' if r['simulated_stopped'] else 'moving'}",
+        )
     return axes

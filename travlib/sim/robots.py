@@ -272,7 +272,8 @@ P3AT = RobotSpec(
     chassis_friction=0.5,
     sources="paper (49 x 50 x 29 cm); P3-AT datasheet (12 kg, 0.7 m/s); Webots Pioneer3at (axles, track); "
             "authors' Gazebo model romarcg/traversability_estimation pioneer3at.urdf.xacro (collision tyres "
-            "r 0.085 m x 0.05 m, friction 1); torque and lateral friction set by the paper's bar test, a 3 cm "
+            "r 0.085 m x 0.05 m, friction 1); torque and lateral friction set by the paper's bar test, "
+            "a 3 cm "
             "step and turning in place (chapter 4)",
 )
 
@@ -313,16 +314,6 @@ def get_robot(name) -> RobotSpec:
             f"{', '.join(ROBOT_FILE_SUFFIXES)})") from None
 
 
-def robot_from_arg(value) -> tuple[RobotSpec, dict]:
-    """``--robot NAME|FILE`` as ``(spec, physics options)``: a registered robot has no physics
-    options, a robot file may have a ``[physics]`` table; ``None`` is the default robot."""
-    if value is None:
-        return ROBOTS["p3at"], {}
-    if is_robot_file(value):
-        return load_robot_file(value)
-    return get_robot(value), {}
-
-
 def _file_sha256(path: Path) -> str:
     return hashlib.sha256(path.read_bytes()).hexdigest()[:16]
 
@@ -334,7 +325,8 @@ def load_robot_file(path) -> tuple[RobotSpec, dict]:
     -------
     spec : RobotSpec
     physics : dict
-        The ``[physics]`` table (PhysicsConfig fields; empty if none).
+        The ``[physics]`` table (PhysicsConfig fields, checked where they are applied:
+        :func:`travlib.sim.run.robot_from_arg`; empty if none).
     """
     path = Path(str(path)).expanduser()
     if not path.exists():
@@ -400,13 +392,6 @@ def load_robot_file(path) -> tuple[RobotSpec, dict]:
         spec = RobotSpec(**values)
     except TypeError as exc:
         raise TravlibError(f"robot file {path}: {exc}") from None
-    from .world import PhysicsConfig
-
-    known = {f.name for f in dataclasses.fields(PhysicsConfig)}
-    bad = sorted(set(physics) - known)
-    if bad:
-        raise TravlibError(f"robot file {path}: unknown [physics] key{'s' if len(bad) > 1 else ''} "
-                           f"{', '.join(bad)}")
     return spec, dict(physics)
 
 

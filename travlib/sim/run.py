@@ -69,7 +69,7 @@ from __future__ import annotations
 import functools
 import math
 import time
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, fields
 
 import numpy as np
 import pandas as pd
@@ -286,6 +286,25 @@ class RunResult:
     def physics(self) -> PhysicsConfig:
         """The physics settings of the run."""
         return self.config.physics
+
+
+def robot_from_arg(value) -> tuple[RobotSpec, dict]:
+    """``--robot NAME|FILE`` as ``(spec, physics options)``: a registered robot has no physics
+    options, a robot file may have a ``[physics]`` table (its keys checked against
+    :class:`~travlib.sim.world.PhysicsConfig`); ``None`` is the default robot."""
+    from .robots import load_robot_file
+
+    if value is None:
+        return get_robot(RunConfig.robot), {}
+    if not is_robot_file(value):
+        return get_robot(value), {}
+    spec, physics = load_robot_file(value)
+    known = {f.name for f in fields(PhysicsConfig)}
+    bad = sorted(set(physics) - known)
+    if bad:
+        raise TravlibError(f"robot file {value}: unknown [physics] key{'s' if len(bad) > 1 else ''} "
+                           f"{', '.join(bad)}")
+    return spec, physics
 
 
 # ----------------------------------------------------------------- start poses

@@ -351,8 +351,8 @@ def test_replay_of_turn_runs_compares_turn_labels(flat_file, tmp_path):
 
 
 def test_replay_refuses_what_is_not_recorded_runs(flat_file, tmp_path, capsys):
-    rc = cli.main(["simulate", "--set", str(flat_file), "--resolution", "0.02", "--runs", "1", "--max-duration",
-                   "2", "--workers", "1", "--out", str(tmp_path / "sim"), "--json"])
+    rc = cli.main(["simulate", "--set", str(flat_file), "--resolution", "0.02", "--runs", "1",
+                   "--max-duration", "2", "--workers", "1", "--out", str(tmp_path / "sim"), "--json"])
     assert rc == 0
     capsys.readouterr()
     for target, message in ((tmp_path / "sim", "is not a dataset of recorded runs"),

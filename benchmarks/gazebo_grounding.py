@@ -83,8 +83,8 @@ def bars_trials(offsets=(-0.2, -0.1, 0.0, 0.1, 0.2)) -> dict:
     """The 6 cm bar of the Bars map head-on and with one wheel side on it, from more start poses
     (each case shifted along the bar and turned by up to 0.01 rad)."""
     from travlib.classify._bars import bars_cases
-    from travlib.io import read_heightmap
     from travlib.sim import RunConfig, StartPose, simulate_run
+    from travlib.sources import read_heightmap
 
     hm = read_heightmap("bars")
     cases = bars_cases(hm)

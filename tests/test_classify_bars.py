@@ -7,7 +7,7 @@ import pytest
 
 from travlib.classify import bars_test, find_bars
 from travlib.classify._bars import bars_cases
-from travlib.io import read_heightmap
+from travlib.sources import read_heightmap
 
 
 @pytest.fixture(scope="module")

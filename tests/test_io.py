@@ -3,7 +3,8 @@ import pytest
 from PIL import Image
 
 from travlib import HeightmapError
-from travlib.io import load_geotiff, load_npy, load_png, read_heightmap, save_geotiff
+from travlib.io import load_geotiff, load_npy, load_png, save_geotiff
+from travlib.sources import read_heightmap
 
 
 def _write_png(path, array, mode=None):

@@ -12,7 +12,6 @@ import pytest
 import travlib.cli as cli
 from travlib.errors import TravlibError
 from travlib.heightmap import Heightmap
-from travlib.io import read_heightmap
 from travlib.recorded import (
     REPORT_KEYS,
     RecordedRun,
@@ -26,6 +25,7 @@ from travlib.recorded import (
 )
 from travlib.sim import RunConfig, get_robot, simulate_run
 from travlib.sim.dataset import load_dataset
+from travlib.sources import read_heightmap
 
 DATA = Path(__file__).resolve().parent / "data" / "gazebo"
 HALF_M = 513 * 10 / 512 / 2  # half the width of a published 513 px map
@@ -351,8 +351,8 @@ def test_replay_of_turn_runs_compares_turn_labels(flat_file, tmp_path):
 
 
 def test_replay_refuses_what_is_not_recorded_runs(flat_file, tmp_path, capsys):
-    rc = cli.main(["simulate", "--set", str(flat_file), "--resolution", "0.02", "--runs", "1", "--max-duration",
-                   "2", "--workers", "1", "--out", str(tmp_path / "sim"), "--json"])
+    rc = cli.main(["simulate", "--set", str(flat_file), "--resolution", "0.02", "--runs", "1",
+                   "--max-duration", "2", "--workers", "1", "--out", str(tmp_path / "sim"), "--json"])
     assert rc == 0
     capsys.readouterr()
     for target, message in ((tmp_path / "sim", "is not a dataset of recorded runs"),

@@ -16,9 +16,9 @@ from pathlib import Path
 
 import numpy as np
 
-from travlib.io import read_heightmap
 from travlib.maps import GAZEBO_WORLD_HEIGHTS_M
 from travlib.recorded import RecordedRun, read_paper_gazebo, write_table
+from travlib.sources import read_heightmap
 
 ROOT = Path(__file__).resolve().parents[1]
 

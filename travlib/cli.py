@@ -16,26 +16,12 @@ import sys
 from pathlib import Path
 
 from . import __version__
+from .cli_args import add_heightmap_source_args, heightmap_from_args
 from .errors import TravlibError
 
 #: Modules whose ``register(subparsers)`` adds commands, in ``--help`` order.
 COMMAND_MODULES = ["travlib.cli", "travlib.sim.cli", "travlib.recorded.cli", "travlib.classify.cli",
                    "travlib.mapping.cli", "travlib.plan.cli"]
-
-
-def add_heightmap_source_args(parser: argparse.ArgumentParser) -> None:
-    """``--resolution M --height-range M``: the scale of a PNG (or ``.npy``) heightmap."""
-    parser.add_argument("--resolution", type=float, metavar="M", default=None,
-                        help="metres per pixel of a PNG or .npy heightmap")
-    parser.add_argument("--height-range", type=float, metavar="M", default=None,
-                        help="metres of the largest gray value of a PNG heightmap")
-
-
-def heightmap_from_args(source: str, args: argparse.Namespace):
-    """Read ``source`` (registered name, GeoTIFF, PNG or .npy) with the scale flags of ``args``."""
-    from .io import read_heightmap
-
-    return read_heightmap(source, resolution_m=args.resolution, height_range_m=args.height_range)
 
 
 # ----------------------------------------------------------------- commands

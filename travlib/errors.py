@@ -16,3 +16,7 @@ class HeightmapError(TravlibError, ValueError):
 
 class CacheError(TravlibError):
     """A cached artifact does not match what the caller asked for."""
+
+
+class ModelError(TravlibError):
+    """A model file is not a model, or a model does not fit the robot, patch or data it is used with."""

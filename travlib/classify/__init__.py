@@ -35,19 +35,9 @@ Features
     :data:`GEOMETRIC_FEATURES`.
 """
 
+from ..errors import ModelError
 from ._bars import bars_test, find_bars
-from ._base import (
-    MODEL_KINDS,
-    SHIPPED_FILES,
-    Model,
-    ModelError,
-    load_model,
-    make_model,
-    model_class,
-    save_model,
-    shipped_model,
-    shipped_model_path,
-)
+from ._base import MODEL_KINDS, Model
 from ._calibration import CALIBRATIONS
 from ._classic import (
     BaselineConfig,
@@ -81,6 +71,15 @@ from ._features import (
     describe_patches,
     geometric_features,
     hog_features,
+)
+from ._files import (
+    SHIPPED_FILES,
+    load_model,
+    make_model,
+    model_class,
+    save_model,
+    shipped_model,
+    shipped_model_path,
 )
 from ._metrics import (
     bootstrap_ci,

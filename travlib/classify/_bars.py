@@ -118,10 +118,10 @@ def bars_test(model, hm=None, config=None, both_directions: bool = True, longest
     """
     from tqdm import tqdm
 
-    from ..io import read_heightmap
     from ..patches import extract_patches
     from ..sim import RunConfig, StartPose, get_robot, simulate_run
     from ..sim.labels import traversability_labels
+    from ..sources import read_heightmap
 
     hm = read_heightmap("bars") if hm is None else hm
     config = config or RunConfig()

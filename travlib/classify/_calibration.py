@@ -46,7 +46,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ._base import ModelError
+from ..errors import ModelError
 from ._data import prior_weights
 from ._metrics import (
     accuracy,

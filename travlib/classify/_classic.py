@@ -32,7 +32,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ._base import Model, ModelError, register_kind
+from ..errors import ModelError
+from ._base import Model, register_kind
 from ._calibration import apply_calibration, calibrate, check_calibration, validation_metrics
 from ._data import SplitConfig
 from ._features import GeometryConfig, HogConfig, geometric_features, hog_features

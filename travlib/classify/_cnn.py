@@ -45,7 +45,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ._base import Model, ModelError, register_kind
+from ..errors import ModelError
+from ._base import Model, register_kind
 from ._calibration import calibrate, check_calibration, validation_metrics
 from ._data import SplitConfig
 from ._metrics import accuracy, auc, sigmoid

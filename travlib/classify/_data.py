@@ -37,7 +37,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ._base import ModelError
+from ..errors import ModelError
 
 BALANCES = ("view", "weights", "none")
 VAL_BY = ("terrain", "run")

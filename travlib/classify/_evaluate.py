@@ -12,7 +12,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from ._base import Model, ModelError, shipped_model
+from ..errors import ModelError
+from ._base import Model
+from ._files import shipped_model
 from ._metrics import score
 
 #: The paper's Table I: samples and (ACC, AUC) of CNN, FB (hog-rf) and BL (baseline), per dataset.

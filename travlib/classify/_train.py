@@ -12,8 +12,9 @@ from __future__ import annotations
 from pathlib import Path
 
 from ..cache import cached
-from ._base import FORMAT_VERSION, Model, load_model, make_model
+from ._base import FORMAT_VERSION, Model
 from ._data import check_same_kind, make_split, resolve_dataset
+from ._files import load_model, make_model
 
 MODEL_FILE = "model.npz"
 
@@ -56,8 +57,8 @@ def training_config(kind: str, profile=None, **changes):
     from dataclasses import replace
 
     from ..profiles import current_profile
-    from ._base import model_class
     from ._cnn import CNNConfig
+    from ._files import model_class
 
     p = profile or current_profile()
     cfg = model_class(kind).config_class()

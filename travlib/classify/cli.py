@@ -42,13 +42,13 @@ def _cmd_train(args: argparse.Namespace) -> int:
     cfg = training_config(args.kind, **changes)
     if args.calibration is not None:
         if not hasattr(cfg, "calibration"):
-            from ._base import ModelError
+            from ..errors import ModelError
 
             raise ModelError(f"--calibration applies to cnn, turn-cnn, hog-rf and geometric, not {args.kind}")
         cfg = replace(cfg, calibration=args.calibration)
     if args.epochs is not None or args.optimizer is not None:
         if not hasattr(cfg, "max_epochs"):
-            from ._base import ModelError
+            from ..errors import ModelError
 
             raise ModelError(f"--epochs and --optimizer apply to the CNN kinds, not {args.kind}")
         cfg = replace(cfg, **({"max_epochs": args.epochs} if args.epochs is not None else {}),
@@ -89,9 +89,9 @@ def _fmt(v, digits=3) -> str:
 
 
 def _cmd_evaluate(args: argparse.Namespace) -> int:
-    from ._base import load_model
     from ._data import resolve_dataset
     from ._evaluate import evaluate
+    from ._files import load_model
 
     model = load_model(args.model) if args.model else None
     datasets = [resolve_dataset(d, progress=not args.json) for d in args.data]

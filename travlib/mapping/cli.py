@@ -53,7 +53,7 @@ def _check_writable(path: Path) -> None:
 
 
 def _cmd_map(args: argparse.Namespace) -> int:
-    from ..cli import heightmap_from_args
+    from ..cli_args import heightmap_from_args
     from ._map import dense_map
     from ._plot import save_geotiff, save_png, source_georeference
 
@@ -95,7 +95,7 @@ def _cmd_map(args: argparse.Namespace) -> int:
 
 def register(subparsers) -> None:
     """Add ``map``."""
-    from ..cli import add_heightmap_source_args
+    from ..cli_args import add_heightmap_source_args
 
     p = subparsers.add_parser(
         "map", help="dense oriented traversability map of a heightmap",

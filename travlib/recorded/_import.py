@@ -220,12 +220,12 @@ def import_runs(
         settings the dataset carries.
     """
     from ..cache import mark_used
-    from ..io import read_heightmap
     from ..sim.dataset import DatasetSpec, load_dataset
     from ..sim.dataset._spec import spec_terrains
     from ..sim.dataset._storage import META, SPEC, _finish, _write_chunk, _write_terrains
     from ..sim.robots import get_robot
     from ..sim.run import RunConfig
+    from ..sources import read_heightmap
 
     t0 = time.perf_counter()
     base = read_heightmap(heightmap, resolution_m=resolution_m, height_range_m=height_range_m)

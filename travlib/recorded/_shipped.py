@@ -50,8 +50,8 @@ def paper_height_scales(robot="p3at") -> dict[str, dict]:
     base heights of its turn runs (``fit``: the :class:`~travlib.recorded.HeightFit` figures), or the
     ``.world`` file's height (1.0) where the runs log none."""
     from ..cache import entry_path, write_json
-    from ..io import read_heightmap
     from ..sim.robots import get_robot
+    from ..sources import read_heightmap
     from ._height import fit_height_scale
     from ._import import read_runs
 

@@ -153,7 +153,7 @@ def _cmd_fit(args: argparse.Namespace) -> int:
 
 def register(subparsers) -> None:
     """Add ``import-runs``, ``replay`` and ``fit-robot``."""
-    from ..cli import add_heightmap_source_args
+    from ..cli_args import add_heightmap_source_args
 
     p = subparsers.add_parser(
         "import-runs",

@@ -136,7 +136,7 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
 
 def register(subparsers) -> None:
     """Add the ``simulate`` command."""
-    from ..cli import add_heightmap_source_args
+    from ..cli_args import add_heightmap_source_args
 
     p = subparsers.add_parser(
         "simulate", help="simulate the robot, label the runs and write a dataset",

@@ -70,6 +70,7 @@ from ._runs import label_run, run_plan, simulate_runs  # noqa: F401
 from ._spec import (  # noqa: F401
     DATASET_KINDS,
     DATASET_SEEDS,
+    FORMAT_VERSION,
     MAP_GROUPS,
     MODES,
     PAPER_REAL_SAMPLES,
@@ -83,7 +84,6 @@ from ._spec import (  # noqa: F401
 )
 from ._storage import (  # noqa: F401
     DATASET_TARGETS,
-    FORMAT_VERSION,
     META,
     PATCH_DTYPE,
     PATCHES,

@@ -21,6 +21,12 @@ from ..robots import RobotSpec, get_robot
 from ..run import MODES as RUN_MODES
 from ..run import RunConfig
 
+#: Version of the folder layout and of the labelling rules: :func:`load_dataset` refuses another
+#: one and the cache key (:func:`~travlib.sim.dataset.cache_key`) holds it, so raise it with any change
+#: to the files or to how runs are labelled. 3: flips and falls labelled, stop sites, balanced targets.
+#: 4: planned starts (replays), imported recorded runs, ``source_run`` in runs.parquet.
+FORMAT_VERSION = 4
+
 #: Terrain set names (procedural) and real-map groups a spec's ``source`` may name.
 TERRAIN_SETS = ("training", "evaluation")
 MAP_GROUPS = {"gravelpit": ("gravelpit1", "gravelpit5")}
@@ -255,7 +261,7 @@ def _spec_terrains(spec: DatasetSpec, file_stamps: tuple) -> tuple[Heightmap, ..
             configs = terrain_set(src, seed=spec.terrain_seed)
             terrains.extend(generate_terrain(c) for c in configs[:spec.n_terrains])
         else:
-            from ...io import read_heightmap
+            from ...sources import read_heightmap
 
             terrains.append(read_heightmap(src, resolution_m=spec.resolution_m,
                                            height_range_m=spec.height_range_m))
@@ -288,6 +294,4 @@ def cache_key(spec: DatasetSpec) -> dict:
     new entry, never a stale dataset. The format (:data:`~travlib.sim.dataset.FORMAT_VERSION`)
     is raised whenever the files or the labelling rules change.
     """
-    from ._storage import FORMAT_VERSION
-
     return {"spec": spec, "terrains_sha256": terrains_digest(spec_terrains(spec)), "format": FORMAT_VERSION}

@@ -20,13 +20,7 @@ from ...errors import TravlibError
 from ...heightmap import Heightmap
 from ...patches import extract_patches
 from ..run import FAILURE_REASONS, turn_window_s
-from ._spec import DatasetSpec, terrains_digest
-
-#: Version of the folder layout and of the labelling rules: :func:`load_dataset` refuses another
-#: one and the cache key (:func:`~travlib.sim.dataset.cache_key`) holds it, so raise it with any change
-#: to the files or to how runs are labelled. 3: flips and falls labelled, stop sites, balanced targets.
-#: 4: planned starts (replays), imported recorded runs, ``source_run`` in runs.parquet.
-FORMAT_VERSION = 4
+from ._spec import FORMAT_VERSION, DatasetSpec, terrains_digest
 
 #: The files of a dataset folder (layout in :mod:`travlib.sim.dataset`) and the patches' dtype.
 TRAJECTORIES = "trajectories.parquet"

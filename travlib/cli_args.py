@@ -1,0 +1,25 @@
+"""Command-line arguments that several commands share (the heightmap source and its scale).
+
+The top-level command line (:mod:`travlib.cli`) and the stage command lines
+(``travlib.sim.cli``, ``travlib.mapping.cli``, ``travlib.recorded.cli``) import these; nothing
+here imports a command.
+"""
+
+from __future__ import annotations
+
+import argparse
+
+
+def add_heightmap_source_args(parser: argparse.ArgumentParser) -> None:
+    """``--resolution M --height-range M``: the scale of a PNG (or ``.npy``) heightmap."""
+    parser.add_argument("--resolution", type=float, metavar="M", default=None,
+                        help="metres per pixel of a PNG or .npy heightmap")
+    parser.add_argument("--height-range", type=float, metavar="M", default=None,
+                        help="metres of the largest gray value of a PNG heightmap")
+
+
+def heightmap_from_args(source: str, args: argparse.Namespace):
+    """Read ``source`` (registered name, GeoTIFF, PNG or .npy) with the scale flags of ``args``."""
+    from .sources import read_heightmap
+
+    return read_heightmap(source, resolution_m=args.resolution, height_range_m=args.height_range)

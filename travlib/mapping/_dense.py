@@ -220,26 +220,23 @@ class _LocalRunner:
 
 
 class _DaskRunner:
-    """Tiles on a Dask distributed cluster (an address, or a ``distributed.Client``).
+    """Tiles on a Dask distributed cluster (:class:`travlib.parallel.DaskRunner`, the engine scattered once).
 
     At most ``in_flight`` tiles are submitted at a time, so the crops held by the
     cluster stay bounded whatever the size of the map.
     """
 
     def __init__(self, scheduler, engine) -> None:
-        from distributed import Client
+        from ..parallel import DaskRunner
 
-        self.owned = isinstance(scheduler, str)
         try:
-            self.client = Client(scheduler, timeout="10s") if self.owned else scheduler
-        except OSError as exc:
-            raise MappingError(f"cannot reach the Dask scheduler at {scheduler}: {exc}") from None
-        self.engine = self.client.scatter(engine, broadcast=True)
-        threads = sum(self.client.nthreads().values()) or 1
-        self.in_flight = 2 * threads + 2
+            self.runner = DaskRunner(scheduler, engine)
+        except TravlibError as exc:
+            raise MappingError(str(exc)) from None
+        self.in_flight = 2 * self.runner.threads + 2
 
     def map(self, jobs):
-        from distributed import wait
+        from ..parallel import results
 
         pending = {}
         jobs = iter(jobs)
@@ -251,16 +248,13 @@ class _DaskRunner:
                 except StopIteration:
                     exhausted = True
                     break
-                pending[self.client.submit(_tile_task, self.engine, *make_job(), pure=False)] = key
+                pending[self.runner.submit(_tile_task, *make_job())] = key
             if pending:
-                done, _ = wait(list(pending), return_when="FIRST_COMPLETED")
-                for fut in done:
-                    yield pending.pop(fut), fut.result()
+                fut, value = next(results(list(pending)))
+                yield pending.pop(fut), value
 
     def close(self) -> None:
-        self.client.cancel([self.engine])
-        if self.owned:
-            self.client.close()
+        self.runner.close()
 
 
 def shared_maps(hm, engine, orientations: int, x_m, y_m, pixel_m: float, *, tile_px: int = TILE_PX,

@@ -263,17 +263,14 @@ def run_plans(heightmap, plans: pd.DataFrame, config: CheckConfig, workers: int 
             results[i] = execute_plan(heightmap, poses, config)
             bar.update()
     else:
-        import multiprocessing as mp
-        from concurrent.futures import ProcessPoolExecutor, as_completed
+        from ..parallel import ProcessRunner
+        from ..parallel import results as finished
 
         chunk = max(1, min(8, len(items) // (4 * workers)))
-        # spawn, not fork: this process may run OpenMP (numba) threads a forked child could deadlock in
-        with ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("spawn"),
-                                 initializer=_init_worker,
-                                 initargs=(heightmap_source or heightmap, config)) as pool:
+        with ProcessRunner(workers, _init_worker, (heightmap_source or heightmap, config)) as pool:
             futures = [pool.submit(_task, items[a:a + chunk]) for a in range(0, len(items), chunk)]
-            for fut in as_completed(futures):
-                for i, res in fut.result():
+            for _, done in finished(futures):
+                for i, res in done:
                     results[i] = res
                     bar.update()
     bar.close()

@@ -9,7 +9,7 @@ What this module owns
   that enters pybullet, as a :class:`TerrainGrid` of vertices.
 * :class:`Simulator`: one pybullet client (``DIRECT``, passed explicitly,
   never pybullet's implicit default client), reused across runs with
-  ``resetSimulation``; :func:`get_simulator` keeps one per process.
+  ``resetSimulation``; :func:`get_simulator` keeps one per process and thread.
 
 Terrain in pybullet
 -------------------
@@ -35,6 +35,7 @@ import functools
 import hashlib
 import math
 import os
+import threading
 from dataclasses import asdict, dataclass
 
 import numpy as np
@@ -547,13 +548,17 @@ class Simulator:
         return out
 
 
-_SIMULATORS: dict[int, Simulator] = {}
+_SIMULATORS: dict[tuple[int, int], Simulator] = {}
 
 
 def get_simulator() -> Simulator:
-    """This process's :class:`Simulator` (created on first use; a forked worker gets its own)."""
-    pid = os.getpid()
-    sim = _SIMULATORS.get(pid)
+    """This process's and thread's :class:`Simulator`, reused across runs (created on first use).
+
+    One pybullet client per process *and thread*: a forked worker gets its own, and so does
+    each thread of a Dask worker (a client must not be shared between threads).
+    """
+    key = (os.getpid(), threading.get_ident())
+    sim = _SIMULATORS.get(key)
     if sim is None or sim.closed:
-        sim = _SIMULATORS[pid] = Simulator()
+        sim = _SIMULATORS[key] = Simulator()
     return sim

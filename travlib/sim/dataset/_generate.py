@@ -11,7 +11,6 @@ import json
 import sys
 import time
 from concurrent.futures import FIRST_COMPLETED, wait
-from concurrent.futures.process import BrokenProcessPool
 from pathlib import Path
 
 import numpy as np
@@ -19,7 +18,8 @@ import numpy as np
 from ...cache import describe, entry_path, mark_used, write_json
 from ...config import config_hash
 from ...errors import TravlibError
-from ._runs import _DaskRunner, _PoolRunner, _simulate, label_run
+from ...parallel import result
+from ._runs import _simulate, label_run, make_runner
 from ._spec import DatasetSpec, cache_key, spec_terrains, terrains_digest
 from ._storage import META, SPEC, Dataset, _finish, _read_chunks, _write_chunk, _write_terrains, load_dataset
 
@@ -215,10 +215,7 @@ def _simulate_missing(spec, folder, terrains, done, labels, by_name, workers, sc
             collect(_simulate(spec, ids, terrains))
         return
 
-    if scheduler is not None:
-        runner = _DaskRunner(scheduler, (spec, terrains))
-    else:
-        runner = _PoolRunner(workers, (spec, str(folder), [hm.name for hm in terrains]))
+    runner = make_runner(spec, folder, terrains, workers, scheduler)
     try:
         while n_needed() is None:
             while len(in_flight) < 2 * workers and not planned_enough():
@@ -230,14 +227,7 @@ def _simulate_missing(spec, folder, terrains, done, labels, by_name, workers, sc
             finished, _ = wait(list(in_flight), return_when=FIRST_COMPLETED)
             for fut in sorted(finished, key=lambda f: in_flight[f][0]):
                 in_flight.pop(fut)
-                try:
-                    results = fut.result()
-                except BrokenProcessPool as exc:
-                    raise TravlibError(
-                        "a simulation worker process died (a script starting workers needs an "
-                        "'if __name__ == \"__main__\":' guard); the runs written so far are kept, run the "
-                        "same generation again to resume") from exc
-                collect(results)
+                collect(result(fut))
         for fut in in_flight:
             fut.cancel()
     finally:

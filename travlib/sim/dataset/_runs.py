@@ -1,15 +1,13 @@
-"""Simulating and labelling runs: one run's plan, a task of runs, and the workers that run tasks.
+"""Simulating and labelling runs: one run's plan, a task of runs, and the worker side of tasks.
 
 Owns :func:`run_plan` (run ``i`` draws from ``default_rng([seed, i])`` only),
-:func:`simulate_runs` (one task, on this thread's simulator), :func:`label_run`, the task
-functions local worker processes (``spawn``) and Dask workers import from here, and the
-runners that submit tasks to them.
+:func:`simulate_runs` (one task, on this process's and thread's simulator), :func:`label_run`,
+and the task functions local worker processes (``spawn``) and Dask workers import from here
+(:func:`make_runner` sets them up with :mod:`travlib.parallel`).
 """
 
 from __future__ import annotations
 
-import threading
-from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 import numpy as np
@@ -19,24 +17,8 @@ from ...patches import extract_patches
 from ..labels import stop_sites, traversability_labels, turnability_labels
 from ._spec import DatasetSpec
 
+
 # ================================================================ simulation
-_LOCAL = threading.local()
-
-
-def _simulator():
-    """This thread's :class:`~travlib.sim.world.Simulator`, reused across runs.
-
-    One pybullet client per process *and thread*: a Dask worker may run tasks in several
-    threads, and a client must not be shared between them.
-    """
-    from ..world import Simulator
-
-    sim = getattr(_LOCAL, "sim", None)
-    if sim is None or sim.closed:
-        sim = _LOCAL.sim = Simulator()
-    return sim
-
-
 def run_plan(spec: DatasetSpec, run_id: int, terrains: list[Heightmap]) -> dict:
     """Terrain, start pose and mode of run ``run_id``: drawn from ``default_rng([seed, run_id])`` only
     (or, for a spec with planned ``starts``, taken from them with their durations).
@@ -68,8 +50,9 @@ def simulate_runs(spec: DatasetSpec, run_ids, terrains: list[Heightmap]) -> list
     import pandas as pd
 
     from ..run import simulate_run
+    from ..world import get_simulator
 
-    sim = _simulator()
+    sim = get_simulator()
     out = []
     for rid in run_ids:
         plan = run_plan(spec, rid, terrains)
@@ -141,34 +124,13 @@ def _simulate(spec: DatasetSpec, run_ids, terrains: list[Heightmap]) -> list[dic
 _WORKER: dict = {}
 
 
-def _init_worker(spec: DatasetSpec, folder: str, names: list[str], parent_pid: int) -> None:
-    """Local worker: remember the spec and where the dataset's terrain copies are (read on first use),
-    and exit as soon as the parent process is gone.
+def _init_worker(spec: DatasetSpec, folder: str, names: list[str]) -> None:
+    """Local worker: remember the spec and where the dataset's terrain copies are (read on first use).
 
     The terrains are read from the folder's GeoTIFFs (bit-identical to the generated ones)
     rather than pickled to every process: a large pickle through the start pipe could block.
     """
     _WORKER.update(spec=spec, folder=folder, names=names, terrains=None)
-    watch_parent(parent_pid)
-
-
-def watch_parent(parent_pid: int, period_s: float = 0.5) -> threading.Thread:
-    """Exit this (worker) process within ``period_s`` of its parent's death, even a ``kill -9``.
-
-    A pool's workers otherwise outlive a killed parent, asleep on their task queue, with the
-    memory of their simulator and terrains. A daemon thread checks the parent's pid.
-    """
-    import os
-    import time
-
-    def watch() -> None:
-        while os.getppid() == parent_pid:
-            time.sleep(period_s)
-        os._exit(1)
-
-    thread = threading.Thread(target=watch, name="travlib-parent-watch", daemon=True)
-    thread.start()
-    return thread
 
 
 def _pool_task(run_ids) -> list[dict]:
@@ -185,57 +147,24 @@ def _dask_task(payload, run_ids) -> list[dict]:
     return _simulate(spec, run_ids, terrains)
 
 
-class _PoolRunner:
-    """Tasks on local worker processes, each with the spec, the terrains and its own simulator.
+class _Tasks:
+    """Submits tasks of run ids to a :class:`travlib.parallel.Runner` with the right task function."""
 
-    Processes are started with ``spawn`` (a script using workers needs the usual
-    ``if __name__ == "__main__":`` guard).
-    """
-
-    def __init__(self, workers: int, payload) -> None:
-        import multiprocessing as mp
-        import os
-
-        # spawn, not fork: this process may run OpenMP (numba) threads a forked child could deadlock in
-        self.pool = ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("spawn"),
-                                        initializer=_init_worker, initargs=(*payload, os.getpid()))
+    def __init__(self, runner, fn) -> None:
+        self.runner, self.fn = runner, fn
 
     def submit(self, ids):
-        return self.pool.submit(_pool_task, ids)
+        return self.runner.submit(self.fn, ids)
 
     def close(self) -> None:
-        self.pool.shutdown(wait=True, cancel_futures=True)
+        self.runner.close()
 
 
-class _DaskRunner:
-    """Tasks on a Dask distributed cluster; the payload is scattered once to every worker.
+def make_runner(spec: DatasetSpec, folder, terrains: list[Heightmap], workers: int, scheduler=None) -> _Tasks:
+    """Where the tasks of a generation run: a Dask cluster (``scheduler``) or ``workers`` local processes."""
+    from ...parallel import DaskRunner, ProcessRunner
 
-    ``scheduler`` is an address (a client is opened and closed here) or a ``distributed.Client``.
-    """
-
-    def __init__(self, scheduler, payload, timeout_s: float = 10.0) -> None:
-        from distributed import Client
-
-        from ...errors import TravlibError
-
-        self.owned = isinstance(scheduler, str)
-        if self.owned:
-            try:
-                self.client = Client(scheduler, timeout=f"{timeout_s}s")
-            except (OSError, TimeoutError, ValueError) as exc:
-                raise TravlibError(f"no Dask scheduler answers at {scheduler!r} within {timeout_s:g} s "
-                                   f"({type(exc).__name__}: {str(exc).splitlines()[0] if str(exc) else ''})"
-                                   ) from None
-        else:
-            self.client = scheduler
-        self.executor = self.client.get_executor(pure=False)
-        self.payload = self.client.scatter([payload], broadcast=True)[0]
-
-    def submit(self, ids):
-        return self.executor.submit(_dask_task, self.payload, ids)
-
-    def close(self) -> None:
-        self.executor.shutdown(wait=True)
-        self.client.cancel([self.payload])
-        if self.owned:
-            self.client.close()
+    if scheduler is not None:
+        return _Tasks(DaskRunner(scheduler, (spec, terrains)), _dask_task)
+    return _Tasks(ProcessRunner(workers, _init_worker, (spec, str(folder), [hm.name for hm in terrains])),
+                  _pool_task)

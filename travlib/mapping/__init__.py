@@ -31,32 +31,17 @@ place by 45 degrees succeeds) for the robot at the cell's pose facing
 to the patch oriented along the graph node), and ``turn_prob`` its mean over
 those headings (NaN if any is unknown).
 
-Map file (``.npz``, read with ``allow_pickle=False``; format version 1)
------------------------------------------------------------------------
-===================== ============== ===============================================
-key                   shape / type   meaning
-===================== ============== ===============================================
-prob                  (K, R, C) f4   P(traversable) heading ``yaw_rad[k]``; NaN unknown
-yaw_rad               (K,) f8        ``2 pi k / K`` [rad, CCW from +x]
-x_m, y_m              (C,), (R,) f8  cell centres [m], ``(c + 0.5) * stride_m``
-turn_prob             (R, C) f4      mean of ``turn_prob_oriented`` over its headings
-cards                 JSON string    ``{"model": card, "turn_model": card or null}``
-lattice_yaw_rad       (K,) f8        lattice angle ``beta_k = yaw_k mod 90 deg`` (pose rule)
-pixel_m               () f8          lattice spacing = the model's patch pixel [m]
-turn_prob_oriented    (Kt, R, C) f4  P(turnable) facing ``turn_yaw_rad[k]``
-turn_yaw_rad          (Kt,) f8       ``2 pi k / Kt`` (Kt = 8)
-turn_lattice_yaw_rad  (Kt,) f8       lattice angles of the turn headings
-meta                  JSON string    format, heightmap, stride, method, seconds, versions
-===================== ============== ===============================================
-
-The poses are not stored: ``cell_poses(x_m, y_m, lattice_yaw_rad[k], pixel_m)``
-recomputes those of heading ``k`` (``TraversabilityMap.poses(k)``).
+Map file
+--------
+The map type and its file are :mod:`travlib.travmap`'s (one type for the mapping stage that
+writes it and the planner that reads it): :meth:`TraversabilityMap.save` writes it,
+:func:`load_traversability_map` reads it.
 """
 
+from ..travmap import TraversabilityMap, cell_poses
 from ._dense import MappingError
-from ._map import TraversabilityMap, dense_map, load_traversability_map
+from ._map import dense_map, load_traversability_map
 from ._plot import plot_traversability
-from ._poses import cell_poses
 from ._real import binned_mean, dataset_agreement, directional_slope, real_map, roughness, turn_prob_at
 
 __all__ = ["MappingError", "TraversabilityMap", "binned_mean", "cell_poses", "dataset_agreement", "dense_map",

@@ -1,15 +1,14 @@
-"""The :class:`TraversabilityMap` result, :func:`dense_map` and the map file."""
+"""Computing a :class:`~travlib.travmap.TraversabilityMap`: :func:`dense_map` (the type and its file are
+:mod:`travlib.travmap`'s)."""
 
 from __future__ import annotations
 
-import json
 import time
-from dataclasses import dataclass, field
-from pathlib import Path
 
 import numpy as np
 
 from ..heightmap import Heightmap
+from ..travmap import TraversabilityMap, read_map
 from ._dense import (
     TILE_PX,
     MappingError,
@@ -20,181 +19,15 @@ from ._dense import (
     resolve_model,
     shared_maps,
 )
-from ._poses import cell_poses, heading_yaws, lattice_yaws
-
-#: Format tag and version of map files.
-FORMAT = "travlib-traversability-map"
-FORMAT_VERSION = 1
+from ._poses import heading_yaws, lattice_yaws
 
 #: Headings of the turnability map: the planner's 8 (every 45 degrees).
 TURN_ORIENTATIONS = 8
 
-_REQUIRED = ("prob", "yaw_rad", "x_m", "y_m", "turn_prob", "cards")
-
-
-@dataclass(frozen=True, eq=False)
-class TraversabilityMap:
-    """Dense oriented traversability (and turnability) of a heightmap; see :mod:`travlib.mapping`.
-
-    Attributes
-    ----------
-    prob : numpy.ndarray
-        ``(K, R, C)`` float32, P(traversable) driving along ``yaw_rad[k]`` from cell
-        ``(r, c)``'s pose; NaN where the patch touches unknown terrain or leaves the map.
-    yaw_rad : numpy.ndarray
-        ``(K,)`` headings ``2 pi k / K`` [rad, CCW from +x].
-    x_m, y_m : numpy.ndarray
-        ``(C,)`` and ``(R,)`` cell-centre coordinates [m] in the heightmap's frame.
-    turn_prob : numpy.ndarray
-        ``(R, C)`` float32, P(turning in place by 45 degrees succeeds): the mean of
-        ``turn_prob_oriented`` over its headings (NaN if any is unknown).
-    cards : dict
-        ``{"model": card, "turn_model": card or None}``.
-    lattice_yaw_rad : numpy.ndarray
-        ``(K,)`` lattice angle of each heading (the pose rule, :func:`cell_poses`).
-    pixel_m : float
-        Lattice (patch pixel) spacing [m].
-    turn_prob_oriented : numpy.ndarray
-        ``(Kt, R, C)`` P(turnable) with the robot facing ``turn_yaw_rad[k]`` (the paper's
-        rule for a planner's rotation edge: the patch oriented along the node).
-    turn_yaw_rad, turn_lattice_yaw_rad : numpy.ndarray
-        ``(Kt,)`` headings and lattice angles of the turnability map.
-    meta : dict
-        Heightmap, method, timing, versions.
-    """
-
-    prob: np.ndarray
-    yaw_rad: np.ndarray
-    x_m: np.ndarray
-    y_m: np.ndarray
-    turn_prob: np.ndarray
-    cards: dict
-    lattice_yaw_rad: np.ndarray
-    pixel_m: float = 0.02
-    turn_prob_oriented: np.ndarray | None = None
-    turn_yaw_rad: np.ndarray | None = None
-    turn_lattice_yaw_rad: np.ndarray | None = None
-    meta: dict = field(default_factory=dict)
-
-    # ------------------------------------------------------------ shape
-    @property
-    def orientations(self) -> int:
-        return int(self.prob.shape[0])
-
-    @property
-    def shape(self) -> tuple[int, int]:
-        """``(R, C)`` cells."""
-        return tuple(self.prob.shape[1:])
-
-    @property
-    def stride_m(self) -> float:
-        """Side of a cell [m]."""
-        return float(self.meta.get("stride_m", self.x_m[1] - self.x_m[0] if len(self.x_m) > 1 else 0.0))
-
-    @property
-    def extent_m(self) -> tuple[float, float, float, float]:
-        """``(x_min, x_max, y_min, y_max)`` of the cells, for ``imshow(origin="lower")``."""
-        h = self.stride_m / 2
-        return (float(self.x_m[0] - h), float(self.x_m[-1] + h), float(self.y_m[0] - h),
-                float(self.y_m[-1] + h))
-
-    def min_prob(self) -> np.ndarray:
-        """``(R, C)`` minimum over headings; NaN where any heading is unknown."""
-        return self.prob.min(axis=0)
-
-    @property
-    def known(self) -> np.ndarray:
-        """``(R, C)`` cells known in every heading."""
-        return np.isfinite(self.min_prob())
-
-    @property
-    def known_fraction(self) -> float:
-        """Fraction of cells known in every heading."""
-        return float(self.known.mean())
-
-    # ------------------------------------------------------------ lookups
-    def poses(self, k: int) -> tuple[np.ndarray, np.ndarray]:
-        """``(X, Y)`` [m], each ``(R, C)``: where the patches of heading ``k`` are taken."""
-        return cell_poses(self.x_m, self.y_m, float(self.lattice_yaw_rad[k]), self.pixel_m)
-
-    def cell_index(self, x_m, y_m) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """``(row, col, inside)`` of the cells containing points ``(x, y)`` [m]."""
-        s = self.stride_m
-        c = np.floor((np.asarray(x_m, float) - (self.x_m[0] - s / 2)) / s).astype(np.int64)
-        r = np.floor((np.asarray(y_m, float) - (self.y_m[0] - s / 2)) / s).astype(np.int64)
-        inside = (c >= 0) & (c < len(self.x_m)) & (r >= 0) & (r < len(self.y_m))
-        return np.clip(r, 0, len(self.y_m) - 1), np.clip(c, 0, len(self.x_m) - 1), inside
-
-    def heading_index(self, yaw_rad) -> np.ndarray:
-        """Index of the nearest heading to each ``yaw_rad``."""
-        k = self.orientations
-        return np.round(np.mod(np.asarray(yaw_rad, float), 2 * np.pi) / (2 * np.pi / k)).astype(np.int64) % k
-
-    def prob_at(self, x_m, y_m, yaw_rad) -> np.ndarray:
-        """P(traversable) of the cell containing ``(x, y)`` at the nearest heading (NaN outside)."""
-        r, c, inside = self.cell_index(x_m, y_m)
-        p = self.prob[self.heading_index(yaw_rad), r, c].astype(np.float64)
-        return np.where(inside, p, np.nan)
-
-    # ------------------------------------------------------------ file
-    def save(self, path) -> Path:
-        """Write the map as ``.npz`` (keys: module docstring of :mod:`travlib.mapping`), atomically."""
-        from ..cache import atomic_write
-
-        path = Path(path)
-        meta = {**self.meta, "format": FORMAT, "format_version": FORMAT_VERSION}
-        arrays = dict(prob=self.prob, yaw_rad=self.yaw_rad, x_m=self.x_m, y_m=self.y_m,
-                      turn_prob=self.turn_prob, cards=np.array(json.dumps(self.cards, default=str)),
-                      lattice_yaw_rad=self.lattice_yaw_rad, pixel_m=np.array(self.pixel_m),
-                      meta=np.array(json.dumps(meta, default=str)))
-        if self.turn_prob_oriented is not None:
-            arrays.update(turn_prob_oriented=self.turn_prob_oriented, turn_yaw_rad=self.turn_yaw_rad,
-                          turn_lattice_yaw_rad=self.turn_lattice_yaw_rad)
-        try:
-            with atomic_write(path) as fh:
-                np.savez_compressed(fh, **arrays)
-        except OSError as exc:
-            raise MappingError(f"cannot write {path}: {exc.strerror or exc}") from None
-        return path
-
-    def __repr__(self) -> str:
-        return (f"TraversabilityMap({self.meta.get('heightmap', {}).get('name', '?')!r}, "
-                f"{self.orientations} headings x {self.shape[0]} x {self.shape[1]} cells of "
-                f"{self.stride_m:g} m, known {self.known_fraction:.0%})")
-
 
 def load_traversability_map(path) -> TraversabilityMap:
-    """Read a map file written by :meth:`TraversabilityMap.save`; :class:`MappingError` if it is not one."""
-    path = Path(path)
-    try:
-        with np.load(path, allow_pickle=False) as f:
-            data = {k: f[k] for k in f.files}
-    except FileNotFoundError:
-        raise MappingError(f"cannot read map {path}: no such file") from None
-    except (OSError, ValueError) as exc:
-        raise MappingError(f"cannot read map {path}: not a travlib map file ({exc})") from None
-    missing = [k for k in _REQUIRED if k not in data]
-    if missing:
-        raise MappingError(f"{path} is not a travlib map file (missing {', '.join(missing)})")
-    meta = json.loads(str(data["meta"])) if "meta" in data else {}
-    if meta.get("format", FORMAT) != FORMAT or int(meta.get("format_version", 1)) > FORMAT_VERSION:
-        raise MappingError(f"{path}: map format {meta.get('format')}/{meta.get('format_version')}, "
-                           f"this travlib reads {FORMAT}/{FORMAT_VERSION}")
-    prob = data["prob"]
-    k = prob.shape[0] if prob.ndim == 3 else -1
-    cells = (len(data["y_m"]), len(data["x_m"]))
-    if prob.ndim != 3 or data["yaw_rad"].shape != (k,) or prob.shape[1:] != cells \
-            or data["turn_prob"].shape != cells:
-        raise MappingError(f"{path}: inconsistent map arrays (prob {prob.shape}, "
-                           f"yaw {data['yaw_rad'].shape}, x {data['x_m'].shape}, y {data['y_m'].shape}, "
-                           f"turn {data['turn_prob'].shape})")
-    return TraversabilityMap(
-        prob=prob, yaw_rad=data["yaw_rad"], x_m=data["x_m"], y_m=data["y_m"], turn_prob=data["turn_prob"],
-        cards=json.loads(str(data["cards"])),
-        lattice_yaw_rad=data.get("lattice_yaw_rad", lattice_yaws(k)),
-        pixel_m=float(data.get("pixel_m", 0.02)),
-        turn_prob_oriented=data.get("turn_prob_oriented"), turn_yaw_rad=data.get("turn_yaw_rad"),
-        turn_lattice_yaw_rad=data.get("turn_lattice_yaw_rad"), meta=meta)
+    """Read a map file written by :meth:`TraversabilityMap.save` (:func:`travlib.travmap.read_map`)."""
+    return read_map(path)
 
 
 # ------------------------------------------------------------------ computing

@@ -43,6 +43,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import TravlibError
+from ..travmap import cell_poses, lattice_index, lattice_point_m, lattice_yaws  # noqa: F401
 
 #: Side of the network's input [px]; the window of half-point ``i + 1/2`` spans lattice ``i - 29 .. i + 30``.
 WINDOW_PX = 60
@@ -73,40 +74,6 @@ def lattice_groups(orientations: int) -> list[tuple[float, list[int], list[int]]
         ks.append(k)
         rs.append((4 * k) // orientations)
     return [(0.5 * np.pi * g / orientations, ks, rs) for g, (ks, rs) in sorted(groups.items())]
-
-
-def lattice_yaws(orientations: int) -> np.ndarray:
-    """The lattice angle ``beta_k`` [rad] of every heading (see the module docstring)."""
-    return 0.5 * np.pi * ((4 * np.arange(orientations)) % orientations) / orientations
-
-
-def lattice_index(x_m, y_m, beta_rad: float, pixel_m: float) -> tuple[np.ndarray, np.ndarray]:
-    """Integer lattice coordinates ``(i, j)`` of the half-point nearest to each ``(x, y)``."""
-    c, s = np.cos(beta_rad), np.sin(beta_rad)
-    x = np.asarray(x_m, np.float64)
-    y = np.asarray(y_m, np.float64)
-    i = np.floor((c * x + s * y) / pixel_m).astype(np.int64)
-    j = np.floor((-s * x + c * y) / pixel_m).astype(np.int64)
-    return i, j
-
-
-def lattice_point_m(a, b, beta_rad: float, pixel_m: float) -> tuple[np.ndarray, np.ndarray]:
-    """World coordinates [m] of lattice coordinates ``(a, b)`` (half-points: ``i + 0.5``)."""
-    c, s = np.cos(beta_rad), np.sin(beta_rad)
-    a = np.asarray(a, np.float64) * pixel_m
-    b = np.asarray(b, np.float64) * pixel_m
-    return c * a - s * b, s * a + c * b
-
-
-def cell_poses(x_m, y_m, beta_rad: float, pixel_m: float) -> tuple[np.ndarray, np.ndarray]:
-    """The poses ``(X, Y)`` [m] (each ``(R, C)``) of the cells with centres ``x_m (C,)``, ``y_m (R,)``.
-
-    ``beta_rad`` is the heading's lattice angle (``TraversabilityMap.lattice_yaw_rad[k]``);
-    the heading itself is ``yaw_rad[k]``.
-    """
-    xx, yy = np.meshgrid(np.asarray(x_m, np.float64), np.asarray(y_m, np.float64))
-    i, j = lattice_index(xx, yy, beta_rad, pixel_m)
-    return lattice_point_m(i + 0.5, j + 0.5, beta_rad, pixel_m)
 
 
 def inside_map(i, j, beta_rad: float, pixel_m: float, shape: tuple[int, int], resolution_m: float,

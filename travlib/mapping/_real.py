@@ -16,7 +16,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..heightmap import Heightmap
-from ._map import TraversabilityMap, dense_map, load_traversability_map
+from ..travmap import TraversabilityMap
+from ._map import dense_map, load_traversability_map
 
 #: Version of the map computation; part of the cache key.
 ENGINE_VERSION = 1

@@ -44,7 +44,6 @@ import pandas as pd
 from ..errors import TravlibError
 from ._follow import FollowConfig, PathFollower
 from ._graph import PlanningGraph
-from ._maps import PlanMap
 from ._plan import GoalSearch, pareto_front
 
 #: The pose columns kept from each executed run (down-sampled).
@@ -99,15 +98,9 @@ class CheckConfig:
 
 
 # ------------------------------------------------------------------ drawing plans
-def crop_map(tmap, x_range_m: tuple[float, float], y_range_m: tuple[float, float]) -> PlanMap:
-    """The part of a map whose cell centres fall in the given ranges (a :class:`PlanMap`)."""
-    xs, ys = np.asarray(tmap.x_m), np.asarray(tmap.y_m)
-    c0, c1 = np.searchsorted(xs, x_range_m[0]), np.searchsorted(xs, x_range_m[1], side="right")
-    r0, r1 = np.searchsorted(ys, y_range_m[0]), np.searchsorted(ys, y_range_m[1], side="right")
-    oriented = getattr(tmap, "turn_prob_oriented", None)
-    return PlanMap(np.asarray(tmap.prob)[:, r0:r1, c0:c1], np.asarray(tmap.yaw_rad), xs[c0:c1], ys[r0:r1],
-                   np.asarray(tmap.turn_prob)[r0:r1, c0:c1], getattr(tmap, "cards", {}),
-                   turn_prob_oriented=None if oriented is None else np.asarray(oriented)[:, r0:r1, c0:c1])
+def crop_map(tmap, x_range_m: tuple[float, float], y_range_m: tuple[float, float]):
+    """The part of a map whose cell centres fall in the given ranges (:meth:`TraversabilityMap.crop`)."""
+    return tmap.crop(x_range_m, y_range_m)
 
 
 def _restable(heightmap, poses: np.ndarray, run_config) -> np.ndarray:
@@ -450,7 +443,7 @@ def map_digest(tmap) -> str:
     """A short hash of a map's arrays (what the planner reads)."""
     h = hashlib.sha256()
     for name in ("prob", "turn_prob", "x_m", "y_m", "turn_prob_oriented"):
-        a = getattr(tmap, name, None)
+        a = getattr(tmap, name)
         if a is not None:
             h.update(name.encode())
             h.update(np.ascontiguousarray(a).tobytes())
@@ -506,7 +499,7 @@ def check_plans(heightmap_name: str, tmap, config: CheckConfig = CheckConfig(), 
             log_checks(folder / "recording.rrd", hm, done, recording_id=f"plan-check-{heightmap_name}")
 
     folder = cached("plan_checks", key, build, heightmap=heightmap_name,
-                    map_cards=getattr(tmap, "cards", {}))
+                    map_cards=tmap.cards)
     meta = load_meta(folder)
     meta["folder"] = str(folder)
     return PlanCheck(_load(folder), meta)

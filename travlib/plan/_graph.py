@@ -151,7 +151,7 @@ class PlanningGraph:
         row = np.clip(np.rint(np.arange(ny) * s / dy).astype(np.int64), 0, len(ya) - 1)
         ks = np.arange(HEADINGS) * (k_all // HEADINGS)
         move_p = prob[np.ix_(ks, row, col)].astype(np.float64)              # (8, ny, nx)
-        oriented = getattr(tmap, "turn_prob_oriented", None)
+        oriented = tmap.turn_prob_oriented
         if oriented is not None and np.ndim(oriented) == 3 and len(oriented) % HEADINGS == 0 \
                 and np.shape(oriented)[1:] == turn.shape:
             kt = np.arange(HEADINGS) * (len(oriented) // HEADINGS)

@@ -1,9 +1,8 @@
-"""The planner's input: a traversability map file, and a geometric stand-in for tests and benchmarks.
+"""The planner's input: a traversability map (:mod:`travlib.travmap`), and a geometric stand-in.
 
-:func:`read_map` reads the ``.npz`` of :meth:`travlib.mapping.TraversabilityMap.save`
-(keys ``prob (K, R, C)``, ``yaw_rad (K,)``, ``x_m (C,)``, ``y_m (R,)``,
-``turn_prob (R, C)``, ``cards``) and checks what the planner needs; a file that
-is not such a map is a :class:`~travlib.errors.TravlibError`.
+The planner reads the one map type and file of :mod:`travlib.travmap`
+(:func:`~travlib.travmap.read_map`: a file that is not such a map is a
+:class:`~travlib.errors.TravlibError`); :data:`PlanMap` is that type under the planner's name.
 
 :func:`slope_proxy_map` builds a map of the same shape from a heightmap's
 geometry alone (directional slope and roughness through logistic curves). It
@@ -15,94 +14,22 @@ from __future__ import annotations
 
 import json
 import math
-import zipfile
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from ..errors import TravlibError
 from ..heightmap import Heightmap
+from ..travmap import TraversabilityMap, read_map
 
-#: Keys of a traversability map file the planner reads.
-MAP_KEYS = ("prob", "yaw_rad", "x_m", "y_m", "turn_prob")
-
-
-@dataclass(frozen=True, eq=False)
-class PlanMap:
-    """The arrays of a traversability map (those of :class:`travlib.mapping.TraversabilityMap`)."""
-
-    prob: np.ndarray        # (K, R, C) P(traversable at heading yaw_rad[k]); NaN unknown
-    yaw_rad: np.ndarray     # (K,) 2 pi k / K
-    x_m: np.ndarray         # (C,) cell-centre x [m]
-    y_m: np.ndarray         # (R,) cell-centre y [m]
-    turn_prob: np.ndarray   # (R, C) P(turn in place by 45 deg); NaN unknown
-    cards: dict = field(default_factory=dict)
-    name: str = ""
-    turn_prob_oriented: np.ndarray | None = None   # (Kt, R, C) P(turn) facing turn heading k, if known
-
-    def min_prob(self) -> np.ndarray:
-        """(R, C) minimum over headings (NaN where every heading is unknown)."""
-        return _nanmin0(self.prob)
-
-    @property
-    def extent_m(self) -> tuple[float, float, float, float]:
-        dx = float(self.x_m[1] - self.x_m[0])
-        dy = float(self.y_m[1] - self.y_m[0])
-        return (float(self.x_m[0]) - dx / 2, float(self.x_m[-1]) + dx / 2,
-                float(self.y_m[0]) - dy / 2, float(self.y_m[-1]) + dy / 2)
+#: The planner's map is the one traversability-map type (an alias kept for the planner's users).
+PlanMap = TraversabilityMap
 
 
-def _nanmin0(a: np.ndarray) -> np.ndarray:
-    known = np.isfinite(a).any(axis=0)
-    out = np.where(np.isfinite(a), a, np.inf).min(axis=0)
-    return np.where(known, out, np.nan).astype(np.float32)
-
-
-def read_map(path: str | Path) -> PlanMap:
-    """Read and check a traversability map ``.npz``.
-
-    Raises
-    ------
-    TravlibError
-        Missing file, not an npz, missing keys or inconsistent shapes.
-    """
-    path = Path(path)
-    if not path.is_file():
-        raise TravlibError(f"no such traversability map file: {path}")
-    try:
-        with np.load(path, allow_pickle=False) as z:
-            missing = [k for k in MAP_KEYS if k not in z.files]
-            if missing:
-                raise TravlibError(f"{path} is not a traversability map (missing {', '.join(missing)})")
-            arrays = {k: np.asarray(z[k]) for k in MAP_KEYS}
-            cards = {}
-            if "cards" in z.files:
-                try:
-                    cards = json.loads(str(z["cards"]))
-                except (ValueError, TypeError):
-                    cards = {}
-    except (OSError, ValueError, zipfile.BadZipFile, EOFError) as exc:
-        raise TravlibError(f"{path} is not a traversability map (.npz): {exc}") from None
-    prob, turn = arrays["prob"], arrays["turn_prob"]
-    if prob.ndim != 3 or turn.shape != prob.shape[1:] or arrays["yaw_rad"].shape != prob.shape[:1] \
-            or arrays["x_m"].shape != prob.shape[2:] or arrays["y_m"].shape != prob.shape[1:2]:
-        raise TravlibError(f"{path}: inconsistent map arrays (prob {prob.shape}, turn_prob {turn.shape}, "
-                           f"yaw_rad {arrays['yaw_rad'].shape}, x_m {arrays['x_m'].shape}, "
-                           f"y_m {arrays['y_m'].shape})")
-    if min(prob.shape[1:]) < 2:
-        raise TravlibError(f"{path}: a map needs at least 2 x 2 cells, has {prob.shape[1:]}")
-    return PlanMap(**arrays, cards=cards, name=path.stem)
-
-
-def load_map(path: str | Path):
-    """A traversability map file: :func:`travlib.mapping.load_traversability_map` when the
-    mapping stage provides it, else :func:`read_map` (same file format)."""
-    try:
-        from ..mapping import load_traversability_map
-    except ImportError:
-        return read_map(path)
-    return load_traversability_map(path)
+def load_map(path: str | Path) -> TraversabilityMap:
+    """A traversability map file (:func:`travlib.travmap.read_map`)."""
+    return read_map(path)
 
 
 # ------------------------------------------------------------------ geometric proxy
@@ -112,7 +39,7 @@ def _logistic(x: np.ndarray) -> np.ndarray:
 
 def slope_proxy_map(heightmap: Heightmap, orientations: int = 32, stride_m: float = 0.1,
                     max_climb: float = 0.35, max_roughness_m: float = 0.03,
-                    margin_m: float = 0.85) -> PlanMap:
+                    margin_m: float = 0.85) -> TraversabilityMap:
     """A geometric stand-in for a learned traversability map (module docstring).
 
     ``P(move along yaw)`` is a logistic of the uphill slope along ``yaw`` (rise over run,
@@ -147,8 +74,8 @@ def slope_proxy_map(heightmap: Heightmap, orientations: int = 32, stride_m: floa
     turn[bad] = np.nan
     cards = {"model": {"kind": "slope-proxy", "max_climb": max_climb, "max_roughness_m": max_roughness_m},
              "turn_model": {"kind": "slope-proxy"}}
-    return PlanMap(prob.astype(np.float32), yaw, (cols + 0.5) * res, (rows + 0.5) * res,
-                   turn.astype(np.float32), cards, name=f"{heightmap.name}-proxy")
+    return TraversabilityMap(prob.astype(np.float32), yaw, (cols + 0.5) * res, (rows + 0.5) * res,
+                             turn.astype(np.float32), cards, name=f"{heightmap.name}-proxy")
 
 
 # ------------------------------------------------------------------ the book's maps, cached

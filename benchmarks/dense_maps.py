@@ -84,8 +84,7 @@ def run(args) -> dict:
     import torch
 
     from travlib.classify import shipped_model
-    from travlib.mapping import dense_map
-    from travlib.mapping._map import oriented_maps
+    from travlib.mapping import dense_map, oriented_maps
 
     model = shipped_model("cnn")
     turn = shipped_model("turn-cnn")

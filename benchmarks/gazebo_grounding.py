@@ -82,7 +82,7 @@ def own_runs_ceiling(replay_ds, workers: int) -> dict:
 def bars_trials(offsets=(-0.2, -0.1, 0.0, 0.1, 0.2)) -> dict:
     """The 6 cm bar of the Bars map head-on and with one wheel side on it, from more start poses
     (each case shifted along the bar and turned by up to 0.01 rad)."""
-    from travlib.classify._bars import bars_cases
+    from travlib.classify import bars_cases
     from travlib.sim import RunConfig, StartPose, simulate_run
     from travlib.sources import read_heightmap
 
@@ -114,11 +114,11 @@ def main() -> None:
         PAPER_TERRAINS,
         PAPER_TURN_TERRAINS,
         cached_replay,
+        fit_robot,
         paper_dataset,
         paper_height_scales,
         robot_file,
     )
-    from travlib.recorded._fit import fit_robot
     from travlib.sim import get_robot
     from travlib.sim.robots import load_robot_file
 

@@ -49,6 +49,7 @@ def main(argv=None) -> int:
     import torch
 
     from travlib.classify import (
+        auc,
         make_model,
         make_split,
         predict_dataset,
@@ -56,7 +57,6 @@ def main(argv=None) -> int:
         shipped_model,
         training_config,
     )
-    from travlib.classify._metrics import auc
     from travlib.profiles import current_profile, get_profile
 
     profile = get_profile("smoke") if args.tiny else current_profile()

@@ -36,7 +36,7 @@ Features
 """
 
 from ..errors import ModelError
-from ._bars import bars_test, find_bars
+from ._bars import bars_cases, bars_test, find_bars
 from ._base import MODEL_KINDS, Model
 from ._calibration import CALIBRATIONS
 from ._classic import (
@@ -82,30 +82,33 @@ from ._files import (
     shipped_model_path,
 )
 from ._metrics import (
+    accuracy,
+    auc,
     bootstrap_ci,
     expected_calibration_error,
     fit_temperature,
     fit_temperature_bias,
+    logit,
     reliability_curve,
     score,
     shift_prior,
+    sigmoid,
 )
 from ._net import TraversabilityNet
 from ._plot import plot_bars_test, plot_patch_gallery, plot_reliability, plot_roc, plot_training_curves
 from ._train import FEATURE_MODEL_SAMPLES, SUITE, train_model, train_suite, training_config
 
-__all__ = ["BaselineConfig", "BaselineModel", "CALIBRATIONS", "CNNConfig", "CNNModel",
-           "FEATURE_MODEL_SAMPLES", "GEOMETRIC_FEATURES",
-           "GeometricConfig", "GeometricModel", "GeometryConfig", "HogConfig", "HogForestConfig",
-           "HogForestModel", "MODEL_KINDS", "Model", "ModelError", "PAPER_TABLE_I", "PAPER_TURNABILITY",
-           "SHIPPED_FILES", "SUITE", "SplitConfig", "TABLE_I_DATASETS", "TrainingSplit",
-           "TraversabilityNet", "TurnCNNConfig", "TurnCNNModel", "bars_test", "bootstrap_ci",
-           "calibration_alternatives", "calibration_table", "check_targets", "compare_models",
-           "describe_patches", "evaluate", "evaluation_table", "pooled_scores",
-           "expected_calibration_error", "find_bars", "fit_temperature", "fit_temperature_bias",
-           "geometric_features",
-           "hog_features", "load_model", "make_model", "make_split", "missed_targets", "model_class",
-           "plot_bars_test",
-           "plot_patch_gallery", "plot_reliability", "plot_roc", "plot_training_curves", "predict_dataset",
-           "reliability_curve", "resolve_dataset", "save_model", "score", "shift_prior", "shipped_model",
-           "shipped_model_path", "table_i", "train_model", "train_suite", "training_config"]
+__all__ = ["accuracy", "auc", "bars_cases", "bars_test", "BaselineConfig", "BaselineModel",
+           "bootstrap_ci", "calibration_alternatives", "calibration_table", "CALIBRATIONS",
+           "check_targets", "CNNConfig", "CNNModel", "compare_models", "describe_patches", "evaluate",
+           "evaluation_table", "expected_calibration_error", "FEATURE_MODEL_SAMPLES", "find_bars",
+           "fit_temperature", "fit_temperature_bias", "geometric_features", "GEOMETRIC_FEATURES",
+           "GeometricConfig", "GeometricModel", "GeometryConfig", "hog_features", "HogConfig",
+           "HogForestConfig", "HogForestModel", "load_model", "logit", "make_model", "make_split",
+           "missed_targets", "Model", "model_class", "MODEL_KINDS", "ModelError", "PAPER_TABLE_I",
+           "PAPER_TURNABILITY", "plot_bars_test", "plot_patch_gallery", "plot_reliability", "plot_roc",
+           "plot_training_curves", "pooled_scores", "predict_dataset", "reliability_curve",
+           "resolve_dataset", "save_model", "score", "shift_prior", "SHIPPED_FILES", "shipped_model",
+           "shipped_model_path", "sigmoid", "SplitConfig", "SUITE", "table_i", "TABLE_I_DATASETS",
+           "train_model", "train_suite", "training_config", "TrainingSplit", "TraversabilityNet",
+           "TurnCNNConfig", "TurnCNNModel"]

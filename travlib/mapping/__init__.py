@@ -7,7 +7,10 @@ Public API
 :func:`plot_traversability` (overlay on hill shading), :class:`MappingError`;
 :func:`real_map` (cached maps of the registered real heightmaps),
 :func:`dataset_agreement` (a map against the simulated outcomes on its heightmap),
-:func:`directional_slope`, :func:`roughness`, :func:`binned_mean`, :func:`turn_prob_at`.
+:func:`directional_slope`, :func:`roughness`, :func:`binned_mean`, :func:`turn_prob_at`;
+what each stage costs on this machine (chapter 7): :func:`time_inference`, :func:`time_simulation`,
+:func:`time_terrains`, :func:`time_training_steps`, :func:`dataset_costs`, :func:`training_cost`,
+:func:`simulate_m2_seconds`, :data:`PAPER_COSTS`; :func:`oriented_maps` (the probabilities alone).
 Command: ``travlib map`` (:mod:`travlib.mapping.cli`).
 
 What a map holds
@@ -39,11 +42,23 @@ writes it and the planner that reads it): :meth:`TraversabilityMap.save` writes 
 """
 
 from ..travmap import TraversabilityMap, cell_poses
+from ._cost import (
+    PAPER_COSTS,
+    dataset_costs,
+    simulate_m2_seconds,
+    time_inference,
+    time_simulation,
+    time_terrains,
+    time_training_steps,
+    training_cost,
+)
 from ._dense import MappingError
-from ._map import dense_map, load_traversability_map
+from ._map import dense_map, load_traversability_map, oriented_maps
 from ._plot import plot_traversability
 from ._real import binned_mean, dataset_agreement, directional_slope, real_map, roughness, turn_prob_at
 
-__all__ = ["MappingError", "TraversabilityMap", "binned_mean", "cell_poses", "dataset_agreement", "dense_map",
-           "directional_slope", "load_traversability_map", "plot_traversability", "real_map", "roughness",
-           "turn_prob_at"]
+__all__ = ["binned_mean", "cell_poses", "dataset_agreement", "dataset_costs", "dense_map",
+           "directional_slope", "load_traversability_map", "MappingError", "oriented_maps",
+           "PAPER_COSTS", "plot_traversability", "real_map", "roughness", "simulate_m2_seconds",
+           "time_inference", "time_simulation", "time_terrains", "time_training_steps", "training_cost",
+           "TraversabilityMap", "turn_prob_at"]

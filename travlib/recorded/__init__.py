@@ -13,6 +13,7 @@ It uses :mod:`travlib.sim` (runs, labels, datasets) and the heightmap readers; n
 below it imports it.
 """
 
+from ._fit import DEFAULT_PARAMS, FIT_PARAMS, FitResult, fit_robot, write_fit
 from ._height import HeightFit, fit_height_scale, rest_height_m, wheel_rest_height_m
 from ._import import FORMATS, ImportReport, import_runs, imported_runs, read_runs, turn_window_for
 from ._paper import LANDING_S, ROW_PERIOD_S, read_paper_gazebo
@@ -30,37 +31,11 @@ from ._shipped import (
 )
 from ._table import POSE_COLUMNS, RUN_MODES, TABLE_COLUMNS, RecordedRun, Skipped, read_table, write_table
 
-__all__ = ["paper_runs_table", "parting_runs", "plot_replay_pairs", "replay_table",
-    "PAPER_START_S",
-    "PAPER_TERRAINS",
-    "PAPER_TURN_TERRAINS",
-    "cached_replay",
-    "paper_dataset",
-    "paper_height_scales",
-    "paper_runs_file",
-    "robot_file",
-    "FORMATS",
-    "HeightFit",
-    "ImportReport",
-    "LANDING_S",
-    "POSE_COLUMNS",
-    "ROW_PERIOD_S",
-    "RUN_MODES",
-    "REPORT_KEYS",
-    "RecordedRun",
-    "ReplayReport",
-    "Skipped",
-    "load_report",
-    "replay",
-    "TABLE_COLUMNS",
-    "fit_height_scale",
-    "import_runs",
-    "imported_runs",
-    "read_paper_gazebo",
-    "read_runs",
-    "read_table",
-    "rest_height_m",
-    "wheel_rest_height_m",
-    "turn_window_for",
-    "write_table",
-]
+__all__ = ["cached_replay", "DEFAULT_PARAMS", "fit_height_scale", "FIT_PARAMS", "fit_robot", "FitResult",
+           "FORMATS", "HeightFit", "import_runs", "imported_runs", "ImportReport", "LANDING_S",
+           "load_report", "paper_dataset", "paper_height_scales", "paper_runs_file", "paper_runs_table",
+           "PAPER_START_S", "PAPER_TERRAINS", "PAPER_TURN_TERRAINS", "parting_runs", "plot_replay_pairs",
+           "POSE_COLUMNS", "read_paper_gazebo", "read_runs", "read_table", "RecordedRun", "replay",
+           "replay_table", "ReplayReport", "REPORT_KEYS", "rest_height_m", "robot_file", "ROW_PERIOD_S",
+           "RUN_MODES", "Skipped", "TABLE_COLUMNS", "turn_window_for", "wheel_rest_height_m",
+           "write_fit", "write_table"]

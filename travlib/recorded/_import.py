@@ -220,9 +220,7 @@ def import_runs(
         settings the dataset carries.
     """
     from ..cache import mark_used
-    from ..sim.dataset import DatasetSpec, load_dataset
-    from ..sim.dataset._spec import spec_terrains
-    from ..sim.dataset._storage import META, SPEC, _finish, _write_chunk, _write_terrains
+    from ..sim.dataset import META, DatasetSpec, load_dataset, spec_terrains, write_dataset
     from ..sim.robots import get_robot
     from ..sim.run import RunConfig
     from ..sources import read_heightmap
@@ -304,20 +302,10 @@ def import_runs(
         }
         if pr.turn_window_s is not None:
             done[i].update(turn_window_s=pr.turn_window_s, label_every_s=pr.turn_window_s)
-    from ..sim.dataset._runs import label_run
-
     work = folder.parent / f".{folder.name}.importing-{os.getpid()}"
     shutil.rmtree(work, ignore_errors=True)
     work.mkdir(parents=True)
     try:
-        from ..cache import describe, write_json
-
-        write_json(work / SPEC, describe(spec, kind="dataset-spec"))
-        _write_terrains(work, terrains)
-        labels = {i: label_run(r, hm, spec) for i, r in done.items()}
-        chunk = 64
-        for a in range(0, len(done), chunk):
-            _write_chunk(work, [done[i] for i in range(a, min(a + chunk, len(done)))], spec)
         extra = {
             "recorded": {
                 "format": fmt,
@@ -331,18 +319,8 @@ def import_runs(
                 "skipped": [{"run": s.run, "source": s.source, "reason": s.reason} for s in skipped],
             }
         }
-        _finish(
-            spec,
-            work,
-            terrains,
-            {hm.name: hm},
-            done,
-            labels,
-            len(done),
-            recording,
-            time.perf_counter() - t0,
-            extra_meta=extra,
-        )
+        write_dataset(spec, work, [done[i] for i in sorted(done)], recording=recording, extra_meta=extra,
+                      wall_s=time.perf_counter() - t0)
         if folder.exists():
             folder.rmdir()
         folder.parent.mkdir(parents=True, exist_ok=True)

@@ -65,7 +65,7 @@ of 0.5 mm below 1 m and 2 mm below 4 m, far under the maps' own accuracy.
 # load_dataset) and _generate (generate_dataset, cached_dataset). Every name below was
 # importable from travlib.sim.dataset before it became a package, and still is.
 from ...config import config_hash  # noqa: F401  (tests use travlib.sim.dataset.config_hash)
-from ._generate import cached_dataset, generate_dataset
+from ._generate import cached_dataset, generate_dataset, write_dataset
 from ._runs import label_run, run_plan, simulate_runs  # noqa: F401
 from ._spec import (  # noqa: F401
     DATASET_KINDS,
@@ -100,5 +100,5 @@ from ._storage import (  # noqa: F401
 )
 
 __all__ = ["DATASET_KINDS", "DATASET_TARGETS", "Dataset", "DatasetSpec", "StartSpec", "cached_dataset",
-           "dataset_checks",
+           "dataset_checks", "write_dataset",
            "dataset_spec", "generate_dataset", "load_dataset", "spec_terrains"]

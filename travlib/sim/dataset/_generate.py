@@ -234,6 +234,29 @@ def _simulate_missing(spec, folder, terrains, done, labels, by_name, workers, sc
         runner.close()
 
 
+def write_dataset(spec: DatasetSpec, folder, results: list[dict], *, recording: bool = True,
+                  extra_meta: dict | None = None, wall_s: float = 0.0) -> Dataset:
+    """Label runs that were not simulated here (recorded runs, :mod:`travlib.recorded`) and write
+    them as a dataset folder like :func:`generate_dataset`'s, into the empty folder ``folder``.
+
+    ``results`` are the runs, in run-id order, as :func:`~travlib.sim.dataset.simulate_runs` returns
+    them (``run_id``, ``terrain``, ``mode``, start pose, ``end_reason``, ``excluded``, ``poses``, ...).
+    """
+    folder = Path(folder)
+    terrains = spec_terrains(spec)
+    by_name = {hm.name: hm for hm in terrains}
+    write_json(folder / SPEC, describe(spec, kind="dataset-spec", terrains_sha256=terrains_digest(terrains)))
+    _write_terrains(folder, terrains)
+    done = {int(r["run_id"]): r for r in results}
+    labels = {i: label_run(r, by_name[r["terrain"]], spec) for i, r in done.items()}
+    chunk = 64
+    ids = sorted(done)
+    for a in range(0, len(ids), chunk):
+        _write_chunk(folder, [done[i] for i in ids[a:a + chunk]], spec)
+    return _finish(spec, folder, terrains, by_name, done, labels, len(done), recording, wall_s,
+                   extra_meta=extra_meta)
+
+
 def cached_dataset(spec: DatasetSpec, workers: int | None = None, scheduler=None,
                    progress: bool = True) -> Dataset:
     """The dataset of ``spec`` from the cache, generated (or its interrupted generation resumed) if missing.

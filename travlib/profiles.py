@@ -54,6 +54,25 @@ class Profile:
         (:func:`travlib.plan.check_plans`, chapter 8).
     replay_runs_per_terrain : int or None
         Recorded runs of each terrain replayed in chapter 4 (``None``: all of them).
+    n_boot : int
+        Bootstrap resamples of the 95 % intervals the chapters print.
+    map_headings : int
+        Headings of the dense maps the chapters compute (the paper's 32).
+    map_stride_m : float
+        Cell side of those maps [m] (the paper's 0.1 m).
+    maps_shown : tuple of str
+        Registered real maps chapter 6 maps and scores.
+    bars_test_full : bool
+        Chapter 5's Bars test on every bar segment in both directions (else the longest
+        segment of each height, one way).
+    cost_terrains, cost_runs : int
+        Chapter 7's timing: terrains generated, and simulated runs per terrain.
+    cost_run_s : float
+        Length of each timed run [s of simulated time].
+    cost_batches : int
+        Training batches timed.
+    cost_map_side_m : float
+        Side of the heightmap whose dense map is timed [m].
     """
 
     name: str
@@ -68,6 +87,16 @@ class Profile:
     cnn_samples_per_epoch: int | None = None
     plan_checks: int = 240
     replay_runs_per_terrain: int | None = None
+    n_boot: int = 1000
+    map_headings: int = 32
+    map_stride_m: float = 0.1
+    maps_shown: tuple[str, ...] = ("quarry", "sullens", "eth_asl", "slope")
+    bars_test_full: bool = True
+    cost_terrains: int = 9
+    cost_runs: int = 3
+    cost_run_s: float = 8.0
+    cost_batches: int = 30
+    cost_map_side_m: float = 10.0
 
     def scaled(self, **changes) -> Profile:
         """A copy with some fields overridden."""
@@ -77,7 +106,10 @@ class Profile:
 PROFILES: dict[str, Profile] = {
     "smoke": Profile("smoke", training_terrains=4, evaluation_terrains=2, training_samples=1_500,
                      evaluation_samples=600, real_samples=300, turn_runs=8, workers=1,
-                     cnn_epochs=2, cnn_samples_per_epoch=1_024, plan_checks=6, replay_runs_per_terrain=2),
+                     cnn_epochs=2, cnn_samples_per_epoch=1_024, plan_checks=6, replay_runs_per_terrain=2,
+                     n_boot=100, map_headings=8, map_stride_m=0.2, maps_shown=("quarry",),
+                     bars_test_full=False,
+                     cost_terrains=3, cost_runs=1, cost_run_s=3.0, cost_batches=5, cost_map_side_m=5.0),
     "default": Profile("default", training_terrains=30, evaluation_terrains=10, training_samples=150_000,
                        evaluation_samples=50_000, real_samples=5_000, turn_runs=1_000,
                        cnn_epochs=12, cnn_samples_per_epoch=15_000),

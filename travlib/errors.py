@@ -5,6 +5,9 @@ Every error a user can cause (a bad file, a bad flag, a map too small) is a
 exits with status 2, with no traceback.
 """
 
+import math
+import numbers
+
 
 class TravlibError(Exception):
     """Base class of the errors that a user's input can cause."""
@@ -20,3 +23,19 @@ class CacheError(TravlibError):
 
 class ModelError(TravlibError):
     """A model file is not a model, or a model does not fit the robot, patch or data it is used with."""
+
+
+def require_positive(value, what: str, *, unit: str = "", error: type[TravlibError] = TravlibError,
+                     integer: bool = False, allow_zero: bool = False):
+    """``value`` if it is a finite positive number (an integer with ``integer``, or zero with
+    ``allow_zero``), else ``error`` naming ``what``: the one "must be positive" check of travlib.
+
+    ``what`` names the value as a user knows it (``"RunConfig.speed_mps"``, ``"stride"``);
+    ``unit`` is appended to the value in the message.
+    """
+    ok = isinstance(value, numbers.Real) and not isinstance(value, bool) and math.isfinite(value)
+    ok = ok and (value >= 0 if allow_zero else value > 0) and (not integer or value == int(value))
+    if not ok:
+        kind = "a positive integer" if integer else ">= 0" if allow_zero else "positive"
+        raise error(f"{what} must be {kind}, got {value}{' ' + unit if unit else ''}")
+    return value

@@ -21,7 +21,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .errors import HeightmapError
+from .errors import HeightmapError, require_positive
 
 #: Side of the robot-centred patch the classifiers see [m]; no map may be smaller.
 PATCH_SIDE_M = 1.2
@@ -64,8 +64,7 @@ class Heightmap:
         if z.ndim != 2:
             raise HeightmapError(f"heightmap must be a 2-D array, got shape {z.shape}")
         res = float(self.resolution_m)
-        if not np.isfinite(res) or res <= 0:
-            raise HeightmapError(f"resolution must be positive, got {self.resolution_m} m/px")
+        require_positive(res, "resolution", unit="m/px", error=HeightmapError)
         side_m = min(z.shape) * res
         if side_m < PATCH_SIDE_M - 1e-9:
             raise HeightmapError(

@@ -21,7 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import HeightmapError
+from .errors import HeightmapError, require_positive
 from .heightmap import Heightmap
 
 PNG_SUFFIXES = (".png",)
@@ -36,9 +36,7 @@ def _check_positive(value, what: str, unit: str) -> float:
         v = float(value)
     except (TypeError, ValueError):
         raise HeightmapError(f"{what} must be a number, got {value!r}") from None
-    if not np.isfinite(v) or v <= 0:
-        raise HeightmapError(f"{what} must be positive, got {value} {unit}")
-    return v
+    return require_positive(v, what, unit=unit, error=HeightmapError)
 
 
 def read_png_array(path: str | Path) -> tuple[np.ndarray, int, np.ndarray | None]:

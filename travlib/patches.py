@@ -45,7 +45,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .errors import TravlibError
+from .errors import TravlibError, require_positive
 from .heightmap import Heightmap
 
 __all__ = ["PatchConfig", "extract_patches", "patch_axes_m", "patch_points_m", "patch_valid"]
@@ -69,8 +69,7 @@ class PatchConfig:
     def __post_init__(self) -> None:
         if int(self.size_px) != self.size_px or self.size_px < 2:
             raise TravlibError(f"patch size must be an integer >= 2 px, got {self.size_px}")
-        if not np.isfinite(self.side_m) or self.side_m <= 0:
-            raise TravlibError(f"patch side must be positive, got {self.side_m} m")
+        require_positive(self.side_m, "patch side", unit="m")
 
     @property
     def pixel_m(self) -> float:

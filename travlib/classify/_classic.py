@@ -32,7 +32,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..errors import ModelError
+from ..errors import ModelError, require_positive
 from ._base import Model, register_kind
 from ._calibration import apply_calibration, calibrate, check_calibration, validation_metrics
 from ._data import SplitConfig
@@ -115,8 +115,7 @@ class CalibratedModel(Model):
     def _restore_calibration(self, arrays: dict[str, np.ndarray]) -> None:
         t, b = arrays["calibration"] if "calibration" in arrays else (1.0, 0.0)
         self.temperature, self.bias = float(t), float(b)
-        if not self.temperature > 0:
-            raise ModelError(f"temperature must be positive, got {self.temperature}")
+        require_positive(self.temperature, "temperature", error=ModelError)
 
 
 # =================================================================== HOG + RF

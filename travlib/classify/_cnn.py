@@ -45,7 +45,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..errors import ModelError
+from ..errors import ModelError, require_positive
 from ._base import Model, register_kind
 from ._calibration import calibrate, check_calibration, validation_metrics
 from ._data import SplitConfig
@@ -402,8 +402,7 @@ class CNNModel(Model):
         self.net.eval()
         self.temperature = float(arrays["temperature"])
         self.logit_shift = float(arrays["logit_shift"]) if "logit_shift" in arrays else 0.0
-        if not self.temperature > 0:
-            raise ModelError(f"temperature must be positive, got {self.temperature}")
+        require_positive(self.temperature, "temperature", error=ModelError)
 
 
 @dataclass(frozen=True)

@@ -21,7 +21,7 @@ import sys
 
 import numpy as np
 
-from ..errors import TravlibError
+from ..errors import TravlibError, require_positive
 from ..heightmap import bilinear
 from ..patches import PatchConfig, extract_patches
 from ._poses import (
@@ -323,8 +323,7 @@ def grid_for(hm, stride_m: float, pixel_m: float) -> tuple[np.ndarray, np.ndarra
         stride_m = float(stride_m)
     except (TypeError, ValueError):
         raise MappingError(f"stride must be a number, got {stride_m!r}") from None
-    if not np.isfinite(stride_m) or stride_m <= 0:
-        raise MappingError(f"stride must be positive, got {stride_m} m")
+    require_positive(stride_m, "stride", unit="m", error=MappingError)
     finest = max(hm.resolution_m, pixel_m)
     if stride_m < finest - 1e-9:
         raise MappingError(f"stride {stride_m} m is finer than a pixel ({finest:g} m: map "

@@ -105,7 +105,7 @@ def crop_map(tmap, x_range_m: tuple[float, float], y_range_m: tuple[float, float
 
 def _restable(heightmap, poses: np.ndarray, run_config) -> np.ndarray:
     """Whether the robot's footprint could rest at each pose (the simulation's start rule)."""
-    from ..sim.run import footprint_fit
+    from ..sim.starts import footprint_fit
 
     spread, slope = footprint_fit(heightmap, poses[:, 0], poses[:, 1], poses[:, 2], run_config.robot_spec)
     with np.errstate(invalid="ignore"):
@@ -190,7 +190,7 @@ def nominal_duration_s(poses: np.ndarray, config: CheckConfig, turn_time_s: floa
 def execute_plan(heightmap, poses: np.ndarray, config: CheckConfig, run_config=None, sim=None) -> dict:
     """Execute one planned path in simulation; returns its outcome and its down-sampled poses."""
     from ..sim import RunConfig, simulate_run, turn_window_s
-    from ..sim.run import EXCLUDED_REASONS
+    from ..sim.run_config import EXCLUDED_REASONS
 
     base = run_config or RunConfig()
     turn_time = turn_window_s(base)

@@ -33,7 +33,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import TravlibError
+from ..errors import TravlibError, require_positive
 
 #: Outcomes a controller may report.
 OUTCOMES = ("arrived", "stuck", "turn_failed", "off_track", "missed_goal")
@@ -78,8 +78,7 @@ class FollowConfig:
     def __post_init__(self) -> None:
         for name in ("speed_mps", "turn_speed_mps", "lookahead_m", "heading_gain", "turn_tolerance_rad",
                      "goal_tolerance_m", "stall_time_s", "stall_progress_m", "max_offtrack_m"):
-            if not (getattr(self, name) > 0 and math.isfinite(getattr(self, name))):
-                raise TravlibError(f"FollowConfig.{name} must be positive, got {getattr(self, name)}")
+            require_positive(getattr(self, name), f"FollowConfig.{name}")
 
 
 def _wrap(a: float) -> float:

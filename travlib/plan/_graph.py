@@ -45,7 +45,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..errors import TravlibError
+from ..errors import TravlibError, require_positive
 from ._search import INF, reverse_graph
 
 #: Headings of the planning graph (45 degrees apart).
@@ -76,8 +76,7 @@ class GraphConfig:
     spacing_m: float = 0.18  # [m]
 
     def __post_init__(self) -> None:
-        if not (self.spacing_m > 0 and math.isfinite(self.spacing_m)):
-            raise TravlibError(f"graph spacing must be positive, got {self.spacing_m} m")
+        require_positive(self.spacing_m, "graph spacing", unit="m")
 
 
 def cost_ticks(prob: np.ndarray) -> np.ndarray:

@@ -233,8 +233,8 @@ def fit_robot(
 
     from ..cache import entry_path
     from ..config import config_hash
+    from ..sim.physics import PhysicsConfig
     from ..sim.robots import get_robot
-    from ..sim.world import PhysicsConfig
     from ._replay import replay
 
     t0 = time.perf_counter()

@@ -36,7 +36,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import TravlibError
+from ..errors import TravlibError, require_positive
 from ..heightmap import Heightmap
 from ._paper import LANDING_S, read_paper_gazebo
 from ._table import RecordedRun, Skipped, read_table, resample
@@ -86,10 +86,10 @@ def read_runs(paths, fmt: str, heightmap: Heightmap) -> tuple[list[RecordedRun],
 
 
 def turn_window_for(run: RecordedRun, config) -> float:
-    """The turn window [s] of a recorded turn run: the rule of :func:`travlib.sim.run.turn_window_s`
+    """The turn window [s] of a recorded turn run: the rule of :func:`travlib.sim.run_config.turn_window_s`
     (``turn_window_factor`` times the no-slip time of ``turn_angle_rad``) at the run's own
     commanded yaw rate, or at travlib's robot's when the log does not say it."""
-    from ..sim.run import turn_window_s
+    from ..sim.run_config import turn_window_s
 
     if run.turn_rate_radps:
         return config.turn_window_factor * config.turn_angle_rad / run.turn_rate_radps
@@ -222,7 +222,7 @@ def import_runs(
     from ..cache import mark_used
     from ..sim.dataset import META, DatasetSpec, load_dataset, spec_terrains, write_dataset
     from ..sim.robots import get_robot
-    from ..sim.run import RunConfig
+    from ..sim.run_config import RunConfig
     from ..sources import read_heightmap
 
     t0 = time.perf_counter()
@@ -237,8 +237,7 @@ def import_runs(
     if fit_height and height_scale is not None:
         raise TravlibError("give --fit-height or --height-scale, not both")
     if height_scale is not None:
-        if not (height_scale > 0 and math.isfinite(height_scale)):
-            raise TravlibError(f"--height-scale must be positive, got {height_scale}")
+        require_positive(height_scale, "--height-scale")
         height = {"scale": float(height_scale), "source": "given (--height-scale)"}
     else:
         height = _height_report(runs, base, spec_robot, fit_height)

@@ -84,7 +84,7 @@ def replay_plan(
     with ``run_id`` = replay run id, and the terrain files (in ``terrain_index`` order).
     ``runs_per_terrain`` keeps the first replayable runs of each terrain (a short check)."""
     from ..sim.dataset import StartSpec
-    from ..sim.run import _Region
+    from ..sim.starts import Region
     from ._import import imported_runs
 
     starts, skipped, frames, files, names = [], [], [], [], []
@@ -123,7 +123,7 @@ def replay_plan(
                 )
                 continue
             x0, y0, yaw0 = (float(p[c].iloc[i0]) for c in ("x_m", "y_m", "yaw_rad"))
-            if _Region(hm, config).why_outside(x0, y0):
+            if Region(hm, config).why_outside(x0, y0):
                 skipped.append({"run": r["run"], "reason": "starts inside the edge margin"})
                 continue
             if runs_per_terrain is not None and per_terrain.get(r["terrain"], 0) >= runs_per_terrain:
@@ -228,7 +228,7 @@ def compare(
     sim_traj = simulated.trajectories()
     sim_runs = simulated.runs().set_index("run_id")
     cfg = simulated.meta["config"]
-    from ..sim.run import RunConfig, turn_window_s
+    from ..sim.run_config import RunConfig, turn_window_s
 
     run_cfg = RunConfig.from_dict({k: v for k, v in cfg["run"].items() if k != "__type__"})
     labels_cfg = LabelConfig(**{k: v for k, v in cfg["labels"].items() if k != "__type__"})
@@ -354,7 +354,7 @@ def replay(
 
     from ..sim.dataset import DatasetSpec, generate_dataset, load_dataset
     from ..sim.robots import get_robot
-    from ..sim.run import RunConfig, turn_window_s
+    from ..sim.run_config import RunConfig, turn_window_s
 
     t0 = time.perf_counter()
     if isinstance(recorded_dirs, (str, Path)):

@@ -24,7 +24,7 @@ from __future__ import annotations
 import argparse
 
 from ..errors import TravlibError
-from ..sim.run import robot_from_arg
+from ..sim.run_config import robot_from_arg
 
 
 def _cmd_import(args: argparse.Namespace) -> int:

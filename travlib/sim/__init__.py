@@ -5,13 +5,21 @@ Public API
 Robots (:mod:`travlib.sim.robots`)
     :class:`RobotSpec`, :data:`ROBOTS`, :func:`get_robot`, :func:`load_robot_file`,
     :func:`save_robot_file`; URDFs (:mod:`travlib.sim.urdf`): :func:`robot_urdf`, :func:`urdf_path`.
-World (:mod:`travlib.sim.world`)
+Physics and terrain (:mod:`travlib.sim.physics`, :mod:`travlib.sim.ground`)
     :class:`PhysicsConfig` (production defaults, ``PhysicsConfig.reference()``),
-    :class:`Simulator`, :func:`get_simulator`, :class:`Terrain`, :func:`terrain_grid`, :class:`TerrainGrid`.
-Runs (:mod:`travlib.sim.run`)
-    :class:`RunConfig`, :class:`StartPose`, :class:`RunResult`, :func:`footprint_fit`,
-    :func:`sample_start_pose`, :func:`simulate_run`, :func:`forward_progress_m`,
-    :func:`turned_angle_rad`, :func:`turn_window_s`, :func:`is_turnable`.
+    :func:`terrain_grid`, :class:`TerrainGrid`, :class:`Terrain`.
+World (:mod:`travlib.sim.world`)
+    :class:`Simulator` (runs reach pybullet only through it; :mod:`travlib.sim.render` has its own
+    client for pictures), :func:`get_simulator`.
+Runs (:mod:`travlib.sim.run_config`, :mod:`travlib.sim.starts`, :mod:`travlib.sim.run`)
+    :class:`RunConfig`, :class:`StartPose`, :class:`RunResult`; the allowed :class:`Region`,
+    :func:`footprint_fit`, :func:`sample_start_pose`; :func:`simulate_run`.
+Labels and measures (:mod:`travlib.sim.labels`)
+    :func:`forward_progress_m`, :func:`turned_angle_rad`, :func:`turn_window_s`, :func:`is_turnable`,
+    the labellers; datasets in :mod:`travlib.sim.dataset`.
+
+Layers, bottom up: robots, urdf < physics < ground < world; robots, physics < run_config < starts,
+labels < run < behaviour, dataset, cli. A module imports only from its own layer or below.
 """
 
 import importlib
@@ -22,10 +30,14 @@ from . import _quiet  # noqa: F401  (imports pybullet once, without its C-level 
 _EXPORTS = {
     "robots": ("ROBOTS", "WHEEL_SHAPES", "RobotSpec", "get_robot", "load_robot_file", "save_robot_file"),
     "urdf": ("robot_urdf", "urdf_path"),
-    "run": ("END_REASONS", "EXCLUDED_REASONS", "FAILURE_REASONS", "MODES", "POSE_COLUMNS", "RunConfig",
-            "RunResult", "StartPose", "footprint_fit", "forward_progress_m", "is_turnable",
-            "sample_start_pose", "simulate_run", "turn_window_s", "turned_angle_rad"),
-    "world": ("PhysicsConfig", "Simulator", "Terrain", "TerrainGrid", "get_simulator", "terrain_grid"),
+    "physics": ("PhysicsConfig",),
+    "ground": ("Terrain", "TerrainGrid", "terrain_grid"),
+    "run_config": ("END_REASONS", "EXCLUDED_REASONS", "FAILURE_REASONS", "MODES", "POSE_COLUMNS", "RunConfig",
+                   "RunResult", "StartPose", "turn_window_s"),
+    "starts": ("Region", "footprint_fit", "sample_start_pose"),
+    "labels": ("forward_progress_m", "is_turnable", "turned_angle_rad"),
+    "run": ("simulate_run",),
+    "world": ("Simulator", "get_simulator"),
 }
 _MODULE_OF = {name: module for module, names in _EXPORTS.items() for name in names}
 

@@ -93,7 +93,7 @@ def spec_from_args(args: argparse.Namespace):
     if args.stuck_exit:
         run_changes["stuck_exit"] = True
     if getattr(args, "robot", None) is not None:
-        from .run import robot_from_arg
+        from .run_config import robot_from_arg
 
         robot, physics = robot_from_arg(args.robot)
         changes["robot"] = robot

@@ -10,7 +10,7 @@ Traversability (straight runs)
     values; at 0.15 m/s a free robot covers 0.15 m in 1 s). Moving backwards or
     sideways is not progress. The last ``T`` of a run has no pose at ``t + T``:
     those poses get no label and are dropped. ``progress`` is
-    :func:`travlib.sim.run.forward_progress_m`, the simulator's own measure.
+    :func:`forward_progress_m`, the simulator's own measure.
 
     A run that ends in a flip or a fall (``failed``, see
     :data:`travlib.sim.run.FAILURE_REASONS`) did not get through: its poses within
@@ -29,8 +29,8 @@ Turnability (turn-in-place runs)
     pose) is *turnable* iff the robot turns by at least ``RunConfig.turn_angle_rad``
     (45 degrees, the paper's rule) in the commanded direction within
     :func:`travlib.sim.run.turn_window_s` (4 x the no-slip turning time: 4.1 s for
-    the P3-AT at 0.15 m/s), measured by :func:`travlib.sim.run.turned_angle_rad`
-    (the rule of :func:`travlib.sim.run.is_turnable`); a turn that ends in a flip or a
+    the P3-AT at 0.15 m/s), measured by :func:`turned_angle_rad`
+    (the rule of :func:`is_turnable`); a turn that ends in a flip or a
     fall before reaching the angle is not turnable. One sample per run: the later
     poses of a turn run are mid-turn, not at rest, and have no label.
 
@@ -43,11 +43,13 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+import pandas as pd
 
-from ..errors import TravlibError
-from .run import RunConfig, forward_progress_m, turn_window_s
+from ..errors import TravlibError, require_positive
+from .run_config import RunConfig, RunResult, turn_window_s
 
-__all__ = ["LabelConfig", "stop_sites", "traversability_labels", "turnability_labels"]
+__all__ = ["LabelConfig", "forward_progress_m", "is_turnable", "stop_sites", "traversability_labels",
+           "turnability_labels", "turned_angle_rad"]
 
 
 @dataclass(frozen=True)
@@ -70,8 +72,7 @@ class LabelConfig:
     stop_site_radius_m: float = 0.25  # [m]
 
     def __post_init__(self) -> None:
-        if not np.isfinite(self.horizon_s) or self.horizon_s <= 0:
-            raise TravlibError(f"LabelConfig.horizon_s must be positive, got {self.horizon_s}")
+        require_positive(self.horizon_s, "LabelConfig.horizon_s")
         if not np.isfinite(self.threshold_m):
             raise TravlibError(f"LabelConfig.threshold_m must be finite, got {self.threshold_m}")
 
@@ -221,3 +222,48 @@ def turnability_labels(poses, mode: str, config: RunConfig | None = None,
             turned[i] = angle
             label[i] = angle >= config.turn_angle_rad
     return turned, label
+
+
+# ------------------------------------------- measures of the poses (the labels' quantities)
+def _samples_per(poses: pd.DataFrame, seconds: float) -> int:
+    t = poses["t_s"].to_numpy()
+    if len(t) < 2:
+        return max(1, int(round(seconds * 20.0)))
+    return max(1, int(round(seconds / float(np.median(np.diff(t))))))
+
+
+def forward_progress_m(poses: pd.DataFrame, horizon_s: float = 1.0) -> np.ndarray:
+    """Displacement [m] from each sample to the one ``horizon_s`` later, projected on
+    the heading at the first (the paper's progress measure; NaN for the last
+    ``horizon_s``, which has no future sample).
+
+    The paper's label is ``forward_progress_m(poses, 1.0) > 0.12``.
+    """
+    n = _samples_per(poses, horizon_s)
+    x, y, yaw = (poses[c].to_numpy() for c in ("x_m", "y_m", "yaw_rad"))
+    out = np.full(len(x), np.nan)
+    if len(x) > n:
+        dx, dy = x[n:] - x[:-n], y[n:] - y[:-n]
+        out[:-n] = dx * np.cos(yaw[:-n]) + dy * np.sin(yaw[:-n])
+    return out
+
+
+def turned_angle_rad(poses: pd.DataFrame, within_s: float) -> float:
+    """Signed rotation [rad] about the vertical (counter-clockwise positive) from
+    the first sample to the last one with ``t_s <= within_s`` (yaw unwrapped)."""
+    t = poses["t_s"].to_numpy()
+    yaw = np.unwrap(poses["yaw_rad"].to_numpy())
+    last = int(np.searchsorted(t, t[0] + within_s + 1e-9, side="right")) - 1
+    return float(yaw[last] - yaw[0])
+
+
+def is_turnable(result: RunResult) -> bool:
+    """Whether a turn run turned by ``turn_angle_rad`` in its direction within
+    :func:`turn_window_s` (excluded runs are not turnable)."""
+    if result.mode not in ("turn_ccw", "turn_cw"):
+        raise TravlibError(f"is_turnable needs a turn run, got mode {result.mode!r}")
+    if result.excluded:
+        return False
+    angle = turned_angle_rad(result.poses, turn_window_s(result.config))
+    sign = 1.0 if result.mode == "turn_ccw" else -1.0
+    return sign * angle >= result.config.turn_angle_rad

@@ -66,400 +66,38 @@ rough terrain. See :func:`turned_angle_rad` and :func:`is_turnable`.
 
 from __future__ import annotations
 
-import functools
 import math
 import time
-from dataclasses import asdict, dataclass, field, fields
 
 import numpy as np
 import pandas as pd
 
-from ..config import from_plain_dict
 from ..errors import TravlibError
-from ..heightmap import PATCH_SIDE_M, Heightmap
-from .robots import RobotSpec, get_robot, is_robot_file
-from .world import PhysicsConfig, Simulator, Terrain, get_simulator
+from ..heightmap import Heightmap
+from .labels import forward_progress_m, is_turnable, turned_angle_rad
+from .run_config import (
+    END_REASONS,
+    EXCLUDED_REASONS,
+    FAILURE_REASONS,
+    MIN_EDGE_MARGIN_M,
+    MODES,
+    POSE_COLUMNS,
+    SPAWN_CLEARANCE_M,
+    RunConfig,
+    RunResult,
+    StartPose,
+    robot_from_arg,
+    turn_window_s,
+)
+from .starts import Region, footprint_fit, footprint_points, sample_start_pose
+from .world import Simulator, Terrain, get_simulator
 
-#: Columns of ``RunResult.poses``.
-POSE_COLUMNS = ("t_s", "x_m", "y_m", "z_m", "roll_rad", "pitch_rad", "yaw_rad",
-                "vx_mps", "vy_mps", "vz_mps", "wx_radps", "wy_radps", "wz_radps")
-
-#: Values of ``RunResult.end_reason``.
-END_REASONS = ("timeout", "edge", "stuck", "flipped", "fell", "fell_through", "blew_up", "done")
-
-#: End reasons that are outcomes: the robot did not get through (labelled, see the module docstring).
-FAILURE_REASONS = frozenset({"flipped", "fell"})
-
-#: End reasons of physics failures, whose runs are excluded from datasets.
-EXCLUDED_REASONS = frozenset({"fell_through", "blew_up"})
-
-#: Run modes.
-MODES = ("straight", "turn_ccw", "turn_cw", "follow")
-
-#: Smallest edge margin that keeps a 1.2 m patch of any orientation inside the map [m].
-MIN_EDGE_MARGIN_M = PATCH_SIDE_M / math.sqrt(2.0)
-
-#: Gap between the robot's lowest point and the highest terrain under its
-#: footprint when it is spawned [m].
-SPAWN_CLEARANCE_M = 0.01
-
-
-@dataclass(frozen=True)
-class RunConfig:
-    """Settings of a run (robot, driving, termination, sampling and physics).
-
-    Parameters
-    ----------
-    speed_mps : float
-        Commanded tyre surface speed [m/s] (the paper's 15 cm/s).
-    max_duration_s : float
-        Length of a straight run [s] of simulated time after settling (the paper's 20 s;
-        shorter only at the edge margin, a flip, a fall or a physics failure).
-    stuck_exit : bool
-        End a straight run once it is stuck (off: the paper's protocol).
-    stuck_time_s, stuck_distance_m : float
-        With ``stuck_exit``, a straight run is stuck (and ends) once the robot moved less
-        than ``stuck_distance_m`` [m] in the horizontal plane over ``stuck_time_s`` [s].
-    sample_rate_hz : float
-        Pose samples per second of simulated time.
-    settle_time_s : float
-        Simulated time [s] the robot rests, wheels braked, after being placed.
-    edge_margin_m : float
-        Closest distance [m] of the robot's centre to the map's border or to
-        an unknown cell; at least ``PATCH_SIDE_M / sqrt(2)`` (0.85 m) so that
-        the robot's 1.2 m patch is inside known terrain whatever its heading.
-    flip_angle_rad : float
-        ``|roll|`` or ``|pitch|`` beyond it is a flip [rad].
-    fall_drop_m, fall_window_s : float
-        The base dropping more than ``fall_drop_m`` [m] within ``fall_window_s`` [s] is a
-        fall (driving off a ledge: free fall covers 0.25 m in 0.23 s, driving down a 40 degree
-        slope at 0.15 m/s drops 0.05 m in 0.5 s).
-    fall_depth_m : float
-        Base this far below the terrain height at its position is a fall through the
-        terrain (a physics failure) [m].
-    start_max_spread_m, start_max_slope_rad : float
-        Where a start pose may be drawn (:func:`sample_start_pose`): the terrain under the
-        robot's footprint deviates from its best-fit plane by a spread (max minus min) of at
-        most ``start_max_spread_m`` [m] (15 cm: the robot may start on rocks, but not astride
-        a wall, a ledge or a roof edge) and that plane is tilted by at most
-        ``start_max_slope_rad`` (30 degrees, short of the 40 degrees where it tips over).
-    max_speed_mps, max_angular_speed_radps : float
-        Base speeds beyond which the physics is considered to have blown up.
-    turn_angle_rad, turn_window_factor : float
-        The turn-in-place rule (module docstring): at least ``turn_angle_rad`` within
-        ``turn_window_factor`` times the no-slip turning time.
-    robot : str or RobotSpec
-        Name in :data:`travlib.sim.robots.ROBOTS`, a :class:`RobotSpec` (a fitted robot, a
-        variant such as :func:`travlib.sim.behaviour.behaviour_table`'s torque limits), or a
-        robot file (read here: the config holds its values, not its path).
-    physics : PhysicsConfig
-        Physics settings (production defaults).
-    """
-
-    speed_mps: float = 0.15
-    max_duration_s: float = 20.0
-    stuck_exit: bool = False
-    stuck_time_s: float = 3.0
-    stuck_distance_m: float = 0.10
-    sample_rate_hz: float = 20.0
-    settle_time_s: float = 1.0
-    edge_margin_m: float = 0.85
-    flip_angle_rad: float = math.radians(75.0)
-    fall_drop_m: float = 0.25
-    fall_window_s: float = 0.5
-    fall_depth_m: float = 0.25
-    start_max_spread_m: float = 0.15
-    start_max_slope_rad: float = math.radians(30.0)
-    max_speed_mps: float = 10.0
-    max_angular_speed_radps: float = 50.0
-    turn_angle_rad: float = math.pi / 4
-    turn_window_factor: float = 4.0
-    robot: str | RobotSpec = "p3at"
-    physics: PhysicsConfig = field(default_factory=PhysicsConfig)
-
-    def __post_init__(self) -> None:
-        if isinstance(self.robot, dict) or is_robot_file(self.robot):
-            object.__setattr__(self, "robot", get_robot(self.robot))   # a file's values, not its path
-        get_robot(self.robot)
-        if isinstance(self.physics, dict):
-            object.__setattr__(self, "physics", PhysicsConfig.from_dict(self.physics))
-        for name in ("speed_mps", "max_duration_s", "stuck_time_s", "sample_rate_hz", "flip_angle_rad",
-                     "fall_drop_m", "fall_window_s", "fall_depth_m", "start_max_spread_m",
-                     "start_max_slope_rad", "turn_angle_rad", "turn_window_factor"):
-            value = getattr(self, name)
-            if not (value > 0 and math.isfinite(value)):
-                raise TravlibError(f"RunConfig.{name} must be positive, got {value}")
-        if self.settle_time_s < 0 or self.stuck_distance_m < 0:
-            raise TravlibError("settle_time_s and stuck_distance_m must be >= 0")
-        if self.edge_margin_m < MIN_EDGE_MARGIN_M - 1e-9:
-            raise TravlibError(f"edge_margin_m = {self.edge_margin_m} m is below {MIN_EDGE_MARGIN_M:.3f} m: "
-                               f"a {PATCH_SIDE_M} m patch could leave the map")
-        steps = self.steps_per_sample
-        if abs(steps * self.physics.timestep_s * self.sample_rate_hz - 1.0) > 1e-6:
-            raise TravlibError(f"the sampling period 1/{self.sample_rate_hz} s is not a whole number "
-                               f"of physics steps of {self.physics.timestep_s} s")
-
-    @property
-    def sample_period_s(self) -> float:
-        """Time between pose samples [s]."""
-        return 1.0 / self.sample_rate_hz
-
-    @property
-    def steps_per_sample(self) -> int:
-        """Physics steps per pose sample."""
-        return max(1, int(round(self.sample_period_s / self.physics.timestep_s)))
-
-    @property
-    def robot_spec(self) -> RobotSpec:
-        """The :class:`RobotSpec` named by ``robot``."""
-        return get_robot(self.robot)
-
-    def to_dict(self) -> dict:
-        """Plain dict (JSON/YAML-serialisable), physics nested."""
-        return asdict(self)
-
-    @classmethod
-    def from_dict(cls, data: dict) -> RunConfig:
-        """Inverse of :meth:`to_dict`; unknown keys are an error."""
-        return from_plain_dict(cls, data)
-
-
-@dataclass(frozen=True)
-class StartPose:
-    """Where a run starts: the robot's centre ``(x_m, y_m)`` and heading ``yaw_rad``
-    (counter-clockwise from ``+x``)."""
-
-    x_m: float
-    y_m: float
-    yaw_rad: float
-
-    @classmethod
-    def of(cls, pose) -> StartPose:
-        """A :class:`StartPose` from itself or an ``(x_m, y_m, yaw_rad)`` sequence."""
-        if isinstance(pose, StartPose):
-            return pose
-        x, y, yaw = (float(v) for v in pose)
-        return cls(x, y, yaw)
-
-
-@dataclass(frozen=True, eq=False)
-class RunResult:
-    """What :func:`simulate_run` returns.
-
-    Attributes
-    ----------
-    poses : pandas.DataFrame
-        One row per sample, columns :data:`POSE_COLUMNS`.
-    end_reason : str
-        One of :data:`END_REASONS`; ``end_detail`` says more.
-    excluded : bool
-        ``end_reason`` is a flip, a fall through the terrain or a blow-up: do not label.
-    start_pose : StartPose
-    mode : str
-    robot : str
-    sim_time_s : float
-        Simulated driving time [s] (the last sample's ``t_s``; settling excluded).
-    wall_time_s, cpu_time_s : float
-        Wall-clock and process CPU time [s] of the whole run (world building,
-        settling and driving).
-    config : RunConfig
-    end_detail : str
-    terrain_vertices : int
-        Number of heightfield vertices given to pybullet (all of the map's, or
-        those of the tiles the run needed).
-    """
-
-    poses: pd.DataFrame
-    end_reason: str
-    excluded: bool
-    start_pose: StartPose
-    mode: str
-    robot: str
-    sim_time_s: float
-    wall_time_s: float
-    cpu_time_s: float
-    config: RunConfig
-    end_detail: str = ""
-    terrain_vertices: int = 0
-
-    @property
-    def physics(self) -> PhysicsConfig:
-        """The physics settings of the run."""
-        return self.config.physics
-
-
-def robot_from_arg(value) -> tuple[RobotSpec, dict]:
-    """``--robot NAME|FILE`` as ``(spec, physics options)``: a registered robot has no physics
-    options, a robot file may have a ``[physics]`` table (its keys checked against
-    :class:`~travlib.sim.world.PhysicsConfig`); ``None`` is the default robot."""
-    from .robots import load_robot_file
-
-    if value is None:
-        return get_robot(RunConfig.robot), {}
-    if not is_robot_file(value):
-        return get_robot(value), {}
-    spec, physics = load_robot_file(value)
-    known = {f.name for f in fields(PhysicsConfig)}
-    bad = sorted(set(physics) - known)
-    if bad:
-        raise TravlibError(f"robot file {value}: unknown [physics] key{'s' if len(bad) > 1 else ''} "
-                           f"{', '.join(bad)}")
-    return spec, physics
-
-
-# ----------------------------------------------------------------- start poses
-@functools.lru_cache(maxsize=16)  # heightmaps are immutable and hash by identity
-def _known_window_mask(heightmap: Heightmap, half_side_m: float) -> np.ndarray:
-    """Cells whose square neighbourhood of half-side ``half_side_m`` is inside the
-    map and fully known (an integral image of the unknown cells)."""
-    res = heightmap.resolution_m
-    h = int(math.ceil(half_side_m / res - 1e-9))
-    unknown = np.pad(~heightmap.known, h, constant_values=True).astype(np.int64)
-    s = np.pad(unknown.cumsum(0).cumsum(1), ((1, 0), (1, 0)))
-    w = 2 * h + 1
-    count = s[w:, w:] - s[:-w, w:] - s[w:, :-w] + s[:-w, :-w]
-    mask = count == 0
-    mask.setflags(write=False)
-    return mask
-
-
-def footprint_fit(heightmap: Heightmap, x_m, y_m, yaw_rad, spec: RobotSpec,
-                  points_per_side: int = 9) -> tuple[np.ndarray, np.ndarray]:
-    """How the terrain under the robot's footprint departs from a plane, at poses ``(x, y, yaw)``.
-
-    The heights at a ``points_per_side`` x ``points_per_side`` lattice over the footprint
-    (``length_m`` x ``width_m``, bilinear) are fitted by a least-squares plane.
-
-    Returns
-    -------
-    spread_m : numpy.ndarray
-        Max minus min of the residuals from the plane [m] (about ``h`` astride a step of
-        height ``h``); NaN where a point is unknown or off the map.
-    slope_rad : numpy.ndarray
-        Tilt of the plane [rad].
-    """
-    x, y, yaw = (np.atleast_1d(np.asarray(a, dtype=np.float64)) for a in (x_m, y_m, yaw_rad))
-    u, v = np.meshgrid(np.linspace(-spec.length_m / 2, spec.length_m / 2, points_per_side),
-                       np.linspace(-spec.width_m / 2, spec.width_m / 2, points_per_side))
-    u, v = u.ravel(), v.ravel()
-    c, s = np.cos(yaw)[:, None], np.sin(yaw)[:, None]
-    z = heightmap.height_at(x[:, None] + c * u - s * v, y[:, None] + s * u + c * v)   # (n, points)
-    design = np.stack([u, v, np.ones_like(u)], axis=1)                              # robot frame
-    coef = np.nan_to_num(z) @ np.linalg.pinv(design).T                               # (n, 3)
-    resid = z - coef @ design.T
-    spread = resid.max(axis=1) - resid.min(axis=1)                                   # NaN if any NaN
-    slope = np.arctan(np.hypot(coef[:, 0], coef[:, 1]))
-    return spread, np.where(np.isnan(spread), np.nan, slope)
-
-
-def sample_start_pose(heightmap: Heightmap, config: RunConfig | None = None,
-                      rng: int | np.random.Generator | None = None,
-                      valid_mask: np.ndarray | None = None) -> StartPose:
-    """Draw a random start pose where the robot could stand: ``x``, ``y`` and ``yaw`` uniform,
-    kept only where the footprint could rest.
-
-    Candidates ``(x, y, yaw)`` are drawn independently and uniformly (``(x, y)`` over the
-    region where the robot's patch is inside the map and known, ``edge_margin_m`` from the
-    border and from unknown cells, and where ``valid_mask`` is true at the cell under it;
-    ``yaw`` in ``[-pi, pi)``); the first candidate whose footprint could rest on the terrain
-    is returned. *Could rest* (:func:`footprint_fit`): the heights under the footprint depart
-    from their best-fit plane by a spread of at most ``start_max_spread_m`` (0.15 m: rocks
-    are allowed, but the robot does not straddle a wall, a ledge or a roof edge) and the
-    plane is tilted by at most ``start_max_slope_rad`` (30 degrees). On smooth terrain every
-    candidate passes, so ``x``, ``y`` and ``yaw`` stay independent and uniform.
-
-    Parameters
-    ----------
-    heightmap : Heightmap
-    config : RunConfig, optional
-        For ``edge_margin_m``, the start rule and the robot; defaults to ``RunConfig()``.
-    rng : int, numpy.random.Generator or None
-        Seed or generator.
-    valid_mask : numpy.ndarray of bool, optional
-        ``[ny, nx]`` mask of allowed cells (same shape as the heightmap).
-
-    Raises
-    ------
-    TravlibError
-        If ``valid_mask`` has the wrong shape or no allowed pose is found.
-    """
-    config = config or RunConfig()
-    rng = np.random.default_rng(rng)
-    allowed = _known_window_mask(heightmap, config.edge_margin_m)
-    if valid_mask is not None:
-        valid_mask = np.asarray(valid_mask, dtype=bool)
-        if valid_mask.shape != heightmap.shape:
-            raise TravlibError(f"valid_mask has shape {valid_mask.shape}, the heightmap {heightmap.shape}")
-        allowed = allowed & valid_mask
-    m = config.edge_margin_m
-    lo_x, hi_x, lo_y, hi_y = m, heightmap.width_m - m, m, heightmap.height_m - m
-    if not allowed.any() or hi_x <= lo_x or hi_y <= lo_y:
-        raise TravlibError(f"heightmap {heightmap.name!r} has no valid start position "
-                           f"(edge margin {m} m, known cells and mask)")
-    res = heightmap.resolution_m
-    ny, nx = heightmap.shape
-    for _ in range(1000):
-        x = rng.uniform(lo_x, hi_x, 256)
-        y = rng.uniform(lo_y, hi_y, 256)
-        yaw = rng.uniform(-math.pi, math.pi, 256)
-        ix = np.clip((x / res).astype(np.int64), 0, nx - 1)
-        iy = np.clip((y / res).astype(np.int64), 0, ny - 1)
-        ok = np.flatnonzero(allowed[iy, ix])
-        if len(ok):
-            spread, slope = footprint_fit(heightmap, x[ok], y[ok], yaw[ok], config.robot_spec)
-            with np.errstate(invalid="ignore"):
-                rest = ok[(spread <= config.start_max_spread_m) & (slope <= config.start_max_slope_rad)]
-            if len(rest):
-                i = rest[0]
-                return StartPose(float(x[i]), float(y[i]), float(yaw[i]))
-    raise TravlibError(f"heightmap {heightmap.name!r}: no start pose where the robot could stand found in "
-                       f"256000 draws (edge margin, known cells, mask, footprint spread <= "
-                       f"{config.start_max_spread_m} m and slope <= "
-                       f"{math.degrees(config.start_max_slope_rad):.0f} deg)")
-
-
-# ------------------------------------------------------------------------ runs
-def turn_window_s(config: RunConfig | None = None) -> float:
-    """Time [s] within which a turnable pose turns by ``turn_angle_rad`` (module docstring)."""
-    config = config or RunConfig()
-    rate = config.robot_spec.nominal_turn_rate_radps(config.speed_mps)
-    return config.turn_window_factor * config.turn_angle_rad / rate
-
-
-def _footprint_points(spec: RobotSpec, start: StartPose, spacing_m: float) -> tuple[np.ndarray, np.ndarray]:
-    """World ``(x, y)`` of a lattice covering the robot's footprint at ``start``."""
-    nx = max(2, int(math.ceil(spec.length_m / spacing_m)) + 1)
-    ny = max(2, int(math.ceil(spec.width_m / spacing_m)) + 1)
-    u, v = np.meshgrid(np.linspace(-spec.length_m / 2, spec.length_m / 2, nx),
-                       np.linspace(-spec.width_m / 2, spec.width_m / 2, ny))
-    c, s = math.cos(start.yaw_rad), math.sin(start.yaw_rad)
-    return start.x_m + c * u - s * v, start.y_m + s * u + c * v
-
-
-class _Region:
-    """Where the robot's centre may be: inside the edge margin of the map and away
-    from unknown cells."""
-
-    def __init__(self, heightmap: Heightmap, config: RunConfig):
-        m = config.edge_margin_m
-        self.map_box = (m, heightmap.width_m - m, m, heightmap.height_m - m)
-        self.unknown = None if heightmap.known.all() else ~heightmap.known
-        self.res = heightmap.resolution_m
-        self.half = int(math.ceil(m / self.res - 1e-9))
-
-    @staticmethod
-    def _inside(box, x: float, y: float) -> bool:
-        return box[0] <= x <= box[1] and box[2] <= y <= box[3]
-
-    def why_outside(self, x: float, y: float) -> str:
-        """Empty string if ``(x, y)`` is allowed, else the reason."""
-        if not self._inside(self.map_box, x, y):
-            return "reached the map's edge margin"
-        if self.unknown is not None:
-            ix, iy, h = int(x / self.res), int(y / self.res), self.half
-            if self.unknown[max(iy - h, 0):iy + h + 1, max(ix - h, 0):ix + h + 1].any():
-                return "unknown terrain within the edge margin"
-        return ""
+# The names of a run's config, its start poses and its measures live in their own modules
+# (run_config, starts, labels) and are re-exported: ``travlib.sim.run`` is where users find them.
+__all__ = ["END_REASONS", "EXCLUDED_REASONS", "FAILURE_REASONS", "MIN_EDGE_MARGIN_M", "MODES", "POSE_COLUMNS",
+           "SPAWN_CLEARANCE_M", "Region", "RunConfig", "RunResult", "StartPose", "footprint_fit",
+           "forward_progress_m", "is_turnable", "robot_from_arg", "sample_start_pose", "simulate_run",
+           "turn_window_s", "turned_angle_rad"]
 
 
 def simulate_run(heightmap: Heightmap, start_pose, config: RunConfig | None = None,
@@ -523,7 +161,7 @@ def simulate_run(heightmap: Heightmap, start_pose, config: RunConfig | None = No
     spec, physics = config.robot_spec, config.physics
     sim = sim or get_simulator()
 
-    fx, fy = _footprint_points(spec, start, heightmap.resolution_m)
+    fx, fy = footprint_points(spec, start, heightmap.resolution_m)
     under = heightmap.height_at(fx, fy)
     if np.isnan(under).any():
         raise TravlibError(f"start pose ({start.x_m:.3f}, {start.y_m:.3f}) m: the robot's footprint is "
@@ -534,8 +172,6 @@ def simulate_run(heightmap: Heightmap, start_pose, config: RunConfig | None = No
     grid = terrain.grid
     reach = spec.footprint_radius_m
     terrain.cover(start.x_m, start.y_m, reach)
-    c = sim.client
-    steps = config.steps_per_sample
     if state is not None:
         robot = sim.add_robot(spec, state[1:4], start.yaw_rad, physics.wheel_shape)
         sim.set_state(robot, state[1:4], state[4:7], state[7:10], state[10:13])
@@ -544,66 +180,30 @@ def simulate_run(heightmap: Heightmap, start_pose, config: RunConfig | None = No
         z0 = float(max(under.max(), np.nanmax(coarse) if np.isfinite(coarse).any() else -np.inf))
         robot = sim.add_robot(spec, (start.x_m, start.y_m, z0 + spec.base_height_m + SPAWN_CLEARANCE_M),
                               start.yaw_rad, physics.wheel_shape)
-        sim.drive(robot, 0.0, 0.0)
-        dt_settle = physics.settle_step_s               # finer than the driving step: see PhysicsConfig
-        sim.set_timestep(dt_settle)
-        settle_steps = int(round(config.settle_time_s / dt_settle))
-        chunk = max(1, int(round(config.sample_period_s / dt_settle)))
-        for done in range(0, settle_steps, chunk):              # a robot may slide while it settles
-            sim.step(min(chunk, settle_steps - done))
-            pos = c.getBasePositionAndOrientation(robot.body)[0]
-            if np.all(np.isfinite(pos)):
-                terrain.cover(pos[0], pos[1], reach)
-        sim.set_timestep(physics.timestep_s)
+        _settle(sim, robot, terrain, config)
     v = config.speed_mps
     if mode != "follow":
         sim.drive(robot, *{"straight": (v, v), "turn_ccw": (-v, v), "turn_cw": (v, -v)}[mode])
 
-    duration = turn_window_s(config) if mode in ("turn_ccw", "turn_cw") else config.max_duration_s
-    n_max = int(round(duration * config.sample_rate_hz))
-    n_stuck = int(round(config.stuck_time_s * config.sample_rate_hz))
-    n_fall = max(1, int(round(config.fall_window_s * config.sample_rate_hz)))
-    stuck_exit = config.stuck_exit and mode == "straight"
-    region = _Region(heightmap, config)
-    z_ceiling = float(grid.heights_m.max()) + 3.0
-    rows: list[tuple] = []
     turning = mode in ("turn_ccw", "turn_cw")
+    n_max = int(round((turn_window_s(config) if turning else config.max_duration_s) * config.sample_rate_hz))
+    checks = _EndChecks(config, Region(heightmap, config), float(grid.heights_m.max()) + 3.0,
+                        stuck_exit=config.stuck_exit and mode == "straight")
+    rows: list[tuple] = []
     reason, detail = "timeout", "turn window elapsed" if turning else "max_duration_s elapsed"
     for k in range(n_max + 1):
         if k:
-            sim.step(steps)
-        pos, orn = c.getBasePositionAndOrientation(robot.body)
-        lin, ang = c.getBaseVelocity(robot.body)
-        roll, pitch, yaw = c.getEulerFromQuaternion(orn)
-        row = (k / config.sample_rate_hz, *pos, roll, pitch, yaw, *lin, *ang)
+            sim.step(config.steps_per_sample)
+        pos, rpy, lin, ang = sim.base_state(robot)
+        row = (k / config.sample_rate_hz, *pos, *rpy, *lin, *ang)
         rows.append(row)
-        x, y, z = pos
-        if (not np.all(np.isfinite(row)) or math.hypot(*lin) > config.max_speed_mps
-                or math.hypot(*ang) > config.max_angular_speed_radps or z > z_ceiling):
-            reason, detail = "blew_up", "non-finite state, runaway speed or launched"
+        end = checks.physics_failure(row, lin, ang)
+        if end is None:
+            terrain.cover(pos[0], pos[1], reach)                 # ground for the next sample
+            end = checks.outcome(rows, float(grid.height_at(pos[0], pos[1])))
+        if end is not None:
+            reason, detail = end
             break
-        terrain.cover(x, y, reach)                               # ground for the next sample
-        ground = float(grid.height_at(x, y))
-        if not math.isfinite(ground) or z < ground - config.fall_depth_m:
-            reason, detail = "fell_through", f"base {ground - z:.2f} m below the terrain"
-            break
-        if abs(roll) > config.flip_angle_rad or abs(pitch) > config.flip_angle_rad:
-            reason = "flipped"
-            detail = f"roll {math.degrees(roll):.0f} deg, pitch {math.degrees(pitch):.0f} deg"
-            break
-        drop = rows[max(k - n_fall, 0)][3] - z
-        if drop > config.fall_drop_m:
-            reason, detail = "fell", f"dropped {drop:.2f} m in {config.fall_window_s} s"
-            break
-        why = region.why_outside(x, y)
-        if why:
-            reason, detail = "edge", why
-            break
-        if stuck_exit and k >= n_stuck:
-            x_old, y_old = rows[k - n_stuck][1:3]
-            if math.hypot(x - x_old, y - y_old) < config.stuck_distance_m:
-                reason, detail = "stuck", f"moved < {config.stuck_distance_m} m in {config.stuck_time_s} s"
-                break
         if mode == "follow" and k < n_max:
             command = controller(np.asarray(row, dtype=np.float64))
             if command is None:
@@ -619,46 +219,84 @@ def simulate_run(heightmap: Heightmap, start_pose, config: RunConfig | None = No
         config=config, end_detail=detail, terrain_vertices=terrain.vertices)
 
 
-# ---------------------------------------------------------- pose-derived measures
-def _samples_per(poses: pd.DataFrame, seconds: float) -> int:
-    t = poses["t_s"].to_numpy()
-    if len(t) < 2:
-        return max(1, int(round(seconds * 20.0)))
-    return max(1, int(round(seconds / float(np.median(np.diff(t))))))
+def _settle(sim: Simulator, robot, terrain: Terrain, config: RunConfig) -> None:
+    """Let a spawned robot rest, wheels braked, for ``settle_time_s`` (at the physics' finer
+    settling step), covering the terrain under it as it slides."""
+    physics = config.physics
+    sim.drive(robot, 0.0, 0.0)
+    dt_settle = physics.settle_step_s               # finer than the driving step: see PhysicsConfig
+    sim.set_timestep(dt_settle)
+    settle_steps = int(round(config.settle_time_s / dt_settle))
+    chunk = max(1, int(round(config.sample_period_s / dt_settle)))
+    for done in range(0, settle_steps, chunk):              # a robot may slide while it settles
+        sim.step(min(chunk, settle_steps - done))
+        pos = sim.base_position(robot)
+        if np.all(np.isfinite(pos)):
+            terrain.cover(pos[0], pos[1], robot.spec.footprint_radius_m)
+    sim.set_timestep(physics.timestep_s)
 
 
-def forward_progress_m(poses: pd.DataFrame, horizon_s: float = 1.0) -> np.ndarray:
-    """Displacement [m] from each sample to the one ``horizon_s`` later, projected on
-    the heading at the first (the paper's progress measure; NaN for the last
-    ``horizon_s``, which has no future sample).
+class _EndChecks:
+    """The ends of a run (module docstring), tested at every pose sample in this order: a physics
+    failure (``blew_up``, before the terrain under the robot is covered), then ``fell_through``,
+    ``flipped``, ``fell``, ``edge`` and ``stuck``. Each returns ``(reason, detail)`` or ``None``."""
 
-    The paper's label is ``forward_progress_m(poses, 1.0) > 0.12``.
-    """
-    n = _samples_per(poses, horizon_s)
-    x, y, yaw = (poses[c].to_numpy() for c in ("x_m", "y_m", "yaw_rad"))
-    out = np.full(len(x), np.nan)
-    if len(x) > n:
-        dx, dy = x[n:] - x[:-n], y[n:] - y[:-n]
-        out[:-n] = dx * np.cos(yaw[:-n]) + dy * np.sin(yaw[:-n])
-    return out
+    def __init__(self, config: RunConfig, region: Region, z_ceiling_m: float, stuck_exit: bool):
+        self.config = config
+        self.region = region
+        self.z_ceiling_m = z_ceiling_m
+        self.stuck_exit = stuck_exit
+        self.n_stuck = int(round(config.stuck_time_s * config.sample_rate_hz))
+        self.n_fall = max(1, int(round(config.fall_window_s * config.sample_rate_hz)))
 
+    def physics_failure(self, row: tuple, lin, ang) -> tuple[str, str] | None:
+        """``blew_up``: a non-finite state, a runaway speed or the base launched above the terrain."""
+        c = self.config
+        if (not np.all(np.isfinite(row)) or math.hypot(*lin) > c.max_speed_mps
+                or math.hypot(*ang) > c.max_angular_speed_radps or row[3] > self.z_ceiling_m):
+            return "blew_up", "non-finite state, runaway speed or launched"
+        return None
 
-def turned_angle_rad(poses: pd.DataFrame, within_s: float) -> float:
-    """Signed rotation [rad] about the vertical (counter-clockwise positive) from
-    the first sample to the last one with ``t_s <= within_s`` (yaw unwrapped)."""
-    t = poses["t_s"].to_numpy()
-    yaw = np.unwrap(poses["yaw_rad"].to_numpy())
-    last = int(np.searchsorted(t, t[0] + within_s + 1e-9, side="right")) - 1
-    return float(yaw[last] - yaw[0])
+    def outcome(self, rows: list[tuple], ground_m: float) -> tuple[str, str] | None:
+        """The first end among fell through, flipped, fell, edge and stuck at the last row."""
+        return (self.fell_through(rows[-1], ground_m) or self.flipped(rows[-1]) or self.fell(rows)
+                or self.edge(rows[-1]) or self.stuck(rows))
 
+    def fell_through(self, row: tuple, ground_m: float) -> tuple[str, str] | None:
+        """The base more than ``fall_depth_m`` below the terrain under it (or off the grid)."""
+        z = row[3]
+        if not math.isfinite(ground_m) or z < ground_m - self.config.fall_depth_m:
+            return "fell_through", f"base {ground_m - z:.2f} m below the terrain"
+        return None
 
-def is_turnable(result: RunResult) -> bool:
-    """Whether a turn run turned by ``turn_angle_rad`` in its direction within
-    :func:`turn_window_s` (excluded runs are not turnable)."""
-    if result.mode not in ("turn_ccw", "turn_cw"):
-        raise TravlibError(f"is_turnable needs a turn run, got mode {result.mode!r}")
-    if result.excluded:
-        return False
-    angle = turned_angle_rad(result.poses, turn_window_s(result.config))
-    sign = 1.0 if result.mode == "turn_ccw" else -1.0
-    return sign * angle >= result.config.turn_angle_rad
+    def flipped(self, row: tuple) -> tuple[str, str] | None:
+        """``|roll|`` or ``|pitch|`` beyond ``flip_angle_rad``."""
+        roll, pitch = row[4], row[5]
+        limit = self.config.flip_angle_rad
+        if abs(roll) > limit or abs(pitch) > limit:
+            return "flipped", f"roll {math.degrees(roll):.0f} deg, pitch {math.degrees(pitch):.0f} deg"
+        return None
+
+    def fell(self, rows: list[tuple]) -> tuple[str, str] | None:
+        """The base dropped more than ``fall_drop_m`` within ``fall_window_s``."""
+        k = len(rows) - 1
+        drop = rows[max(k - self.n_fall, 0)][3] - rows[k][3]
+        if drop > self.config.fall_drop_m:
+            return "fell", f"dropped {drop:.2f} m in {self.config.fall_window_s} s"
+        return None
+
+    def edge(self, row: tuple) -> tuple[str, str] | None:
+        """The centre left the allowed :class:`~travlib.sim.starts.Region`."""
+        why = self.region.why_outside(row[1], row[2])
+        return ("edge", why) if why else None
+
+    def stuck(self, rows: list[tuple]) -> tuple[str, str] | None:
+        """With ``stuck_exit``: moved less than ``stuck_distance_m`` over ``stuck_time_s``."""
+        k = len(rows) - 1
+        if not self.stuck_exit or k < self.n_stuck:
+            return None
+        (x, y), (x_old, y_old) = rows[k][1:3], rows[k - self.n_stuck][1:3]
+        c = self.config
+        if math.hypot(x - x_old, y - y_old) < c.stuck_distance_m:
+            return "stuck", f"moved < {c.stuck_distance_m} m in {c.stuck_time_s} s"
+        return None

@@ -14,7 +14,7 @@ from typing import Literal
 import numpy as np
 import opensimplex
 
-from ..errors import TravlibError
+from ..errors import TravlibError, require_positive
 
 #: The modulations a noise component may have: its weight ramps 0 -> 1 along x, along y, or is 1.
 MODULATIONS = ("x", "y", "none")
@@ -86,8 +86,7 @@ def simplex_noise(shape: tuple[int, int], period_m: float, resolution_m: float,
     >>> n.shape, bool(np.abs(n).max() <= 1)
     ((64, 64), True)
     """
-    if not period_m > 0:
-        raise TravlibError(f"noise period must be positive, got {period_m} m")
+    require_positive(period_m, "noise period", unit="m")
     rng = as_rng(rng)
     generator = opensimplex.OpenSimplex(int(rng.integers(2**63 - 1)))
     offset_x, offset_y = rng.uniform(0.0, 256.0, size=2)  # in periods; hides the lattice origin
@@ -122,8 +121,7 @@ class NoiseComponent:
     modulation: Modulation = "none"
 
     def __post_init__(self) -> None:
-        if not (np.isfinite(self.period_m) and self.period_m > 0):
-            raise TravlibError(f"noise period must be positive, got {self.period_m} m")
+        require_positive(self.period_m, "noise period", unit="m")
         if not (np.isfinite(self.amplitude_m) and self.amplitude_m >= 0):
             raise TravlibError(f"noise amplitude must be >= 0, got {self.amplitude_m} m")
         if self.modulation not in MODULATIONS:

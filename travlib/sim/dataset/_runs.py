@@ -24,10 +24,10 @@ def run_plan(spec: DatasetSpec, run_id: int, terrains: list[Heightmap]) -> dict:
     (or, for a spec with planned ``starts``, taken from them with their durations).
 
     The terrain is uniform among the source's terrains, the pose uniform over the cells
-    allowed by :func:`travlib.sim.run.sample_start_pose` (patch inside known terrain, so
+    allowed by :func:`travlib.sim.starts.sample_start_pose` (patch inside known terrain, so
     ``eth_asl`` and ``slope`` spawn only on known cells), a turn's direction a coin flip.
     """
-    from ..run import sample_start_pose
+    from ..starts import sample_start_pose
 
     if spec.starts is not None:
         st = spec.starts[run_id]
@@ -77,7 +77,7 @@ def label_run(result: dict, terrain: Heightmap, spec: DatasetSpec) -> dict:
     Runs that ended in a flip or a fall are labelled (their last ``T`` non-traversable, see
     :mod:`travlib.sim.labels`); only physics failures (``excluded``) give no sample.
     """
-    from ..run import FAILURE_REASONS
+    from ..run_config import FAILURE_REASONS
 
     poses = result["poses"]
     n = len(poses)

@@ -13,13 +13,13 @@ from pathlib import Path
 
 import numpy as np
 
-from ...errors import TravlibError
+from ...errors import TravlibError, require_positive
 from ...heightmap import Heightmap
 from ...patches import PatchConfig
 from ..labels import LabelConfig
 from ..robots import RobotSpec, get_robot
-from ..run import MODES as RUN_MODES
-from ..run import RunConfig
+from ..run_config import MODES as RUN_MODES
+from ..run_config import RunConfig
 
 #: Version of the folder layout and of the labelling rules: :func:`load_dataset` refuses another
 #: one and the cache key (:func:`~travlib.sim.dataset.cache_key`) holds it, so raise it with any change
@@ -160,8 +160,8 @@ class DatasetSpec:
             raise TravlibError("give exactly one of n_runs and target_samples")
         for f in ("n_runs", "target_samples", "max_runs", "n_terrains"):
             v = getattr(self, f)
-            if v is not None and (int(v) != v or v < 1):
-                raise TravlibError(f"DatasetSpec.{f} must be a positive integer, got {v}")
+            if v is not None:
+                require_positive(v, f"DatasetSpec.{f}", integer=True)
         if self.mode not in MODES:
             raise TravlibError(f"unknown dataset mode {self.mode!r}; choose {' or '.join(MODES)}")
         if isinstance(self.source, list):
@@ -170,8 +170,7 @@ class DatasetSpec:
         object.__setattr__(self, "robot", robot.name)
         if self.run.robot is not robot:
             object.__setattr__(self, "run", replace(self.run, robot=robot))
-        if not (self.height_scale > 0 and np.isfinite(self.height_scale)):
-            raise TravlibError(f"DatasetSpec.height_scale must be positive, got {self.height_scale}")
+        require_positive(self.height_scale, "DatasetSpec.height_scale")
 
     @property
     def robot_spec(self) -> RobotSpec:

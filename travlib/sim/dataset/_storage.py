@@ -19,7 +19,7 @@ from ...config import config_hash, to_dict
 from ...errors import TravlibError
 from ...heightmap import Heightmap
 from ...patches import extract_patches
-from ..run import FAILURE_REASONS, turn_window_s
+from ..run_config import FAILURE_REASONS, turn_window_s
 from ._spec import FORMAT_VERSION, DatasetSpec, terrains_digest
 
 #: The files of a dataset folder (layout in :mod:`travlib.sim.dataset`) and the patches' dtype.

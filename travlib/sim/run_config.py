@@ -1,0 +1,257 @@
+"""What a run is given and what it gives back: :class:`RunConfig`, :class:`StartPose`,
+:class:`RunResult`, the end reasons and the turn window (the protocol itself is described in
+:mod:`travlib.sim.run`, which simulates it).
+
+This module imports the robots and the physics settings, never the simulator: start poses
+(:mod:`travlib.sim.starts`), labels (:mod:`travlib.sim.labels`) and datasets read it without
+loading pybullet's world.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, field, fields
+
+import pandas as pd
+
+from ..config import from_plain_dict
+from ..errors import TravlibError, require_positive
+from ..heightmap import PATCH_SIDE_M
+from .physics import PhysicsConfig
+from .robots import RobotSpec, get_robot, is_robot_file
+
+__all__ = ["END_REASONS", "EXCLUDED_REASONS", "FAILURE_REASONS", "MIN_EDGE_MARGIN_M", "MODES", "POSE_COLUMNS",
+           "SPAWN_CLEARANCE_M", "RunConfig", "RunResult", "StartPose", "robot_from_arg", "turn_window_s"]
+
+#: Columns of ``RunResult.poses``.
+POSE_COLUMNS = ("t_s", "x_m", "y_m", "z_m", "roll_rad", "pitch_rad", "yaw_rad",
+                "vx_mps", "vy_mps", "vz_mps", "wx_radps", "wy_radps", "wz_radps")
+
+#: Values of ``RunResult.end_reason``.
+END_REASONS = ("timeout", "edge", "stuck", "flipped", "fell", "fell_through", "blew_up", "done")
+
+#: End reasons that are outcomes: the robot did not get through (labelled, see the module docstring).
+FAILURE_REASONS = frozenset({"flipped", "fell"})
+
+#: End reasons of physics failures, whose runs are excluded from datasets.
+EXCLUDED_REASONS = frozenset({"fell_through", "blew_up"})
+
+#: Run modes.
+MODES = ("straight", "turn_ccw", "turn_cw", "follow")
+
+#: Smallest edge margin that keeps a 1.2 m patch of any orientation inside the map [m].
+MIN_EDGE_MARGIN_M = PATCH_SIDE_M / math.sqrt(2.0)
+
+#: Gap between the robot's lowest point and the highest terrain under its
+#: footprint when it is spawned [m].
+SPAWN_CLEARANCE_M = 0.01
+
+
+@dataclass(frozen=True)
+class RunConfig:
+    """Settings of a run (robot, driving, termination, sampling and physics).
+
+    Parameters
+    ----------
+    speed_mps : float
+        Commanded tyre surface speed [m/s] (the paper's 15 cm/s).
+    max_duration_s : float
+        Length of a straight run [s] of simulated time after settling (the paper's 20 s;
+        shorter only at the edge margin, a flip, a fall or a physics failure).
+    stuck_exit : bool
+        End a straight run once it is stuck (off: the paper's protocol).
+    stuck_time_s, stuck_distance_m : float
+        With ``stuck_exit``, a straight run is stuck (and ends) once the robot moved less
+        than ``stuck_distance_m`` [m] in the horizontal plane over ``stuck_time_s`` [s].
+    sample_rate_hz : float
+        Pose samples per second of simulated time.
+    settle_time_s : float
+        Simulated time [s] the robot rests, wheels braked, after being placed.
+    edge_margin_m : float
+        Closest distance [m] of the robot's centre to the map's border or to
+        an unknown cell; at least ``PATCH_SIDE_M / sqrt(2)`` (0.85 m) so that
+        the robot's 1.2 m patch is inside known terrain whatever its heading.
+    flip_angle_rad : float
+        ``|roll|`` or ``|pitch|`` beyond it is a flip [rad].
+    fall_drop_m, fall_window_s : float
+        The base dropping more than ``fall_drop_m`` [m] within ``fall_window_s`` [s] is a
+        fall (driving off a ledge: free fall covers 0.25 m in 0.23 s, driving down a 40 degree
+        slope at 0.15 m/s drops 0.05 m in 0.5 s).
+    fall_depth_m : float
+        Base this far below the terrain height at its position is a fall through the
+        terrain (a physics failure) [m].
+    start_max_spread_m, start_max_slope_rad : float
+        Where a start pose may be drawn (:func:`sample_start_pose`): the terrain under the
+        robot's footprint deviates from its best-fit plane by a spread (max minus min) of at
+        most ``start_max_spread_m`` [m] (15 cm: the robot may start on rocks, but not astride
+        a wall, a ledge or a roof edge) and that plane is tilted by at most
+        ``start_max_slope_rad`` (30 degrees, short of the 40 degrees where it tips over).
+    max_speed_mps, max_angular_speed_radps : float
+        Base speeds beyond which the physics is considered to have blown up.
+    turn_angle_rad, turn_window_factor : float
+        The turn-in-place rule (module docstring): at least ``turn_angle_rad`` within
+        ``turn_window_factor`` times the no-slip turning time.
+    robot : str or RobotSpec
+        Name in :data:`travlib.sim.robots.ROBOTS`, a :class:`RobotSpec` (a fitted robot, a
+        variant such as :func:`travlib.sim.behaviour.behaviour_table`'s torque limits), or a
+        robot file (read here: the config holds its values, not its path).
+    physics : PhysicsConfig
+        Physics settings (production defaults).
+    """
+
+    speed_mps: float = 0.15
+    max_duration_s: float = 20.0
+    stuck_exit: bool = False
+    stuck_time_s: float = 3.0
+    stuck_distance_m: float = 0.10
+    sample_rate_hz: float = 20.0
+    settle_time_s: float = 1.0
+    edge_margin_m: float = 0.85
+    flip_angle_rad: float = math.radians(75.0)
+    fall_drop_m: float = 0.25
+    fall_window_s: float = 0.5
+    fall_depth_m: float = 0.25
+    start_max_spread_m: float = 0.15
+    start_max_slope_rad: float = math.radians(30.0)
+    max_speed_mps: float = 10.0
+    max_angular_speed_radps: float = 50.0
+    turn_angle_rad: float = math.pi / 4
+    turn_window_factor: float = 4.0
+    robot: str | RobotSpec = "p3at"
+    physics: PhysicsConfig = field(default_factory=PhysicsConfig)
+
+    def __post_init__(self) -> None:
+        if isinstance(self.robot, dict) or is_robot_file(self.robot):
+            object.__setattr__(self, "robot", get_robot(self.robot))   # a file's values, not its path
+        get_robot(self.robot)
+        if isinstance(self.physics, dict):
+            object.__setattr__(self, "physics", PhysicsConfig.from_dict(self.physics))
+        for name in ("speed_mps", "max_duration_s", "stuck_time_s", "sample_rate_hz", "flip_angle_rad",
+                     "fall_drop_m", "fall_window_s", "fall_depth_m", "start_max_spread_m",
+                     "start_max_slope_rad", "turn_angle_rad", "turn_window_factor"):
+            require_positive(getattr(self, name), f"RunConfig.{name}")
+        if self.settle_time_s < 0 or self.stuck_distance_m < 0:
+            raise TravlibError("settle_time_s and stuck_distance_m must be >= 0")
+        if self.edge_margin_m < MIN_EDGE_MARGIN_M - 1e-9:
+            raise TravlibError(f"edge_margin_m = {self.edge_margin_m} m is below {MIN_EDGE_MARGIN_M:.3f} m: "
+                               f"a {PATCH_SIDE_M} m patch could leave the map")
+        steps = self.steps_per_sample
+        if abs(steps * self.physics.timestep_s * self.sample_rate_hz - 1.0) > 1e-6:
+            raise TravlibError(f"the sampling period 1/{self.sample_rate_hz} s is not a whole number "
+                               f"of physics steps of {self.physics.timestep_s} s")
+
+    @property
+    def sample_period_s(self) -> float:
+        """Time between pose samples [s]."""
+        return 1.0 / self.sample_rate_hz
+
+    @property
+    def steps_per_sample(self) -> int:
+        """Physics steps per pose sample."""
+        return max(1, int(round(self.sample_period_s / self.physics.timestep_s)))
+
+    @property
+    def robot_spec(self) -> RobotSpec:
+        """The :class:`RobotSpec` named by ``robot``."""
+        return get_robot(self.robot)
+
+    def to_dict(self) -> dict:
+        """Plain dict (JSON/YAML-serialisable), physics nested."""
+        return asdict(self)
+
+    @classmethod
+    def from_dict(cls, data: dict) -> RunConfig:
+        """Inverse of :meth:`to_dict`; unknown keys are an error."""
+        return from_plain_dict(cls, data)
+
+
+@dataclass(frozen=True)
+class StartPose:
+    """Where a run starts: the robot's centre ``(x_m, y_m)`` and heading ``yaw_rad``
+    (counter-clockwise from ``+x``)."""
+
+    x_m: float
+    y_m: float
+    yaw_rad: float
+
+    @classmethod
+    def of(cls, pose) -> StartPose:
+        """A :class:`StartPose` from itself or an ``(x_m, y_m, yaw_rad)`` sequence."""
+        if isinstance(pose, StartPose):
+            return pose
+        x, y, yaw = (float(v) for v in pose)
+        return cls(x, y, yaw)
+
+
+@dataclass(frozen=True, eq=False)
+class RunResult:
+    """What :func:`simulate_run` returns.
+
+    Attributes
+    ----------
+    poses : pandas.DataFrame
+        One row per sample, columns :data:`POSE_COLUMNS`.
+    end_reason : str
+        One of :data:`END_REASONS`; ``end_detail`` says more.
+    excluded : bool
+        ``end_reason`` is a flip, a fall through the terrain or a blow-up: do not label.
+    start_pose : StartPose
+    mode : str
+    robot : str
+    sim_time_s : float
+        Simulated driving time [s] (the last sample's ``t_s``; settling excluded).
+    wall_time_s, cpu_time_s : float
+        Wall-clock and process CPU time [s] of the whole run (world building,
+        settling and driving).
+    config : RunConfig
+    end_detail : str
+    terrain_vertices : int
+        Number of heightfield vertices given to pybullet (all of the map's, or
+        those of the tiles the run needed).
+    """
+
+    poses: pd.DataFrame
+    end_reason: str
+    excluded: bool
+    start_pose: StartPose
+    mode: str
+    robot: str
+    sim_time_s: float
+    wall_time_s: float
+    cpu_time_s: float
+    config: RunConfig
+    end_detail: str = ""
+    terrain_vertices: int = 0
+
+    @property
+    def physics(self) -> PhysicsConfig:
+        """The physics settings of the run."""
+        return self.config.physics
+
+
+def robot_from_arg(value) -> tuple[RobotSpec, dict]:
+    """``--robot NAME|FILE`` as ``(spec, physics options)``: a registered robot has no physics
+    options, a robot file may have a ``[physics]`` table (its keys checked against
+    :class:`~travlib.sim.physics.PhysicsConfig`); ``None`` is the default robot."""
+    from .robots import load_robot_file
+
+    if value is None:
+        return get_robot(RunConfig.robot), {}
+    if not is_robot_file(value):
+        return get_robot(value), {}
+    spec, physics = load_robot_file(value)
+    known = {f.name for f in fields(PhysicsConfig)}
+    bad = sorted(set(physics) - known)
+    if bad:
+        raise TravlibError(f"robot file {value}: unknown [physics] key{'s' if len(bad) > 1 else ''} "
+                           f"{', '.join(bad)}")
+    return spec, physics
+
+
+def turn_window_s(config: RunConfig | None = None) -> float:
+    """Time [s] within which a turnable pose turns by ``turn_angle_rad`` (the turn-in-place rule of
+    :mod:`travlib.sim.run`)."""
+    config = config or RunConfig()
+    rate = config.robot_spec.nominal_turn_rate_radps(config.speed_mps)
+    return config.turn_window_factor * config.turn_angle_rad / rate
+

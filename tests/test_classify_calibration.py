@@ -23,7 +23,7 @@ from travlib.classify import (
     train_model,
     training_config,
 )
-from travlib.classify._metrics import sigmoid
+from travlib.metrics import sigmoid
 from travlib.profiles import get_profile
 
 #: The noisy-wall problem: 20 % of the samples are positive (traversable).

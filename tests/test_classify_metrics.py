@@ -23,7 +23,7 @@ from travlib.classify import (
     table_i,
     train_model,
 )
-from travlib.classify._metrics import RankedAUC
+from travlib.metrics import RankedAUC
 
 
 def test_ranked_auc_equals_sklearn_with_weights_and_ties():

@@ -16,13 +16,13 @@ from travlib.plan import (
     PlanCheck,
     PlanMap,
     PlanningGraph,
-    calibration_table,
     draw_plans,
     log_checks,
     plan,
     run_plans,
     wilson_interval,
 )
+from travlib.plan import arrival_calibration as calibration_table
 from travlib.plan._follow import path_segments
 
 

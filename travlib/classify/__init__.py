@@ -25,7 +25,7 @@ Evaluation
     each miss), :func:`compare_models` (two models' AUCs and whether their intervals separate),
     :data:`PAPER_TABLE_I`, :data:`PAPER_TURNABILITY`, :func:`bars_test` (the Bars test in
     simulation), :func:`train_suite` (every model of chapter 5); the metrics of
-    :mod:`travlib.classify._metrics` (:func:`score`, :func:`expected_calibration_error`,
+    :mod:`travlib.metrics` (:func:`score`, :func:`expected_calibration_error`,
     :func:`reliability_curve`, :func:`fit_temperature`).
 Plots
     :func:`plot_training_curves`, :func:`plot_roc`, :func:`plot_reliability`,
@@ -36,6 +36,19 @@ Features
 """
 
 from ..errors import ModelError
+from ..metrics import (
+    accuracy,
+    auc,
+    bootstrap_ci,
+    expected_calibration_error,
+    fit_temperature,
+    fit_temperature_bias,
+    logit,
+    reliability_curve,
+    score,
+    shift_prior,
+    sigmoid,
+)
 from ._bars import bars_cases, bars_test, find_bars
 from ._base import MODEL_KINDS, Model
 from ._calibration import CALIBRATIONS
@@ -80,19 +93,6 @@ from ._files import (
     save_model,
     shipped_model,
     shipped_model_path,
-)
-from ._metrics import (
-    accuracy,
-    auc,
-    bootstrap_ci,
-    expected_calibration_error,
-    fit_temperature,
-    fit_temperature_bias,
-    logit,
-    reliability_curve,
-    score,
-    shift_prior,
-    sigmoid,
 )
 from ._net import TraversabilityNet
 from ._plot import plot_bars_test, plot_patch_gallery, plot_reliability, plot_roc, plot_training_curves

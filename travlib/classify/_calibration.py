@@ -47,8 +47,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..errors import ModelError
-from ._data import prior_weights
-from ._metrics import (
+from ..metrics import (
     accuracy,
     auc,
     expected_calibration_error,
@@ -56,6 +55,7 @@ from ._metrics import (
     fit_temperature_bias,
     sigmoid,
 )
+from ._data import prior_weights
 
 #: Calibration methods (module docstring).
 CALIBRATIONS = ("natural", "natural-validation", "balanced-temperature", "none")

@@ -33,11 +33,11 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..errors import ModelError, require_positive
+from ..metrics import logit, sigmoid
 from ._base import Model, register_kind
 from ._calibration import apply_calibration, calibrate, check_calibration, validation_metrics
 from ._data import SplitConfig
 from ._features import GeometryConfig, HogConfig, geometric_features, hog_features
-from ._metrics import logit, sigmoid
 
 
 def _class_weight(split) -> str | None:

@@ -46,10 +46,10 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..errors import ModelError, require_positive
+from ..metrics import accuracy, auc, sigmoid
 from ._base import Model, register_kind
 from ._calibration import calibrate, check_calibration, validation_metrics
 from ._data import SplitConfig
-from ._metrics import accuracy, auc, sigmoid
 from ._net import TraversabilityNet
 
 OPTIMIZERS = ("adadelta", "adam")

@@ -4,7 +4,7 @@
 of ``travlib evaluate --json``; :func:`evaluation_table` scores several models on several
 datasets in both views, predicting each (model, dataset) pair once, for chapter 5. Every
 row carries ACC and AUC with 95 % bootstrap intervals over runs and the ECE
-(:func:`~travlib.classify._metrics.score`). The paper's figures are
+(:func:`~travlib.metrics.score`). The paper's figures are
 :data:`PAPER_TABLE_I` and :data:`PAPER_TURNABILITY` (from ``MANIFEST.md`` / Table I).
 """
 
@@ -13,9 +13,9 @@ from __future__ import annotations
 import numpy as np
 
 from ..errors import ModelError
+from ..metrics import score
 from ._base import Model
 from ._files import shipped_model
-from ._metrics import score
 
 #: The paper's Table I: samples and (ACC, AUC) of CNN, FB (hog-rf) and BL (baseline), per dataset.
 _TABLE_I = [  # dataset, samples, (ACC, AUC) of CNN, FB, BL
@@ -329,7 +329,7 @@ def calibration_table(model, datasets, views=("natural", "balanced"), seed: int 
     """
     import pandas as pd
 
-    from ._metrics import expected_calibration_error
+    from ..metrics import expected_calibration_error
 
     rows = []
     for ds, dname in zip(datasets, _unique_names(datasets), strict=True):

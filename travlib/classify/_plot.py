@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ._metrics import N_BINS, reliability_curve
+from ..metrics import N_BINS, reliability_curve
 
 
 def _axes(ax, n: int = 1, figsize=(5, 4)):

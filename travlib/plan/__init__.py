@@ -16,11 +16,12 @@ Searches (:mod:`travlib.plan._plan`)
     :func:`pareto_front` (BOA*, the complete front), :func:`reachability`,
     :class:`GoalSearch`, :class:`PlannedPath`, :class:`ParetoFront`, :class:`PlanResult`,
     :func:`select_paths`, :func:`paths_table`.
-Checking plans in simulation (:mod:`travlib.plan._check`, :mod:`travlib.plan._follow`)
+Checking plans in simulation (:mod:`travlib.plan._check`: drawing ``_draw``, executing ``_execute``,
+analysis ``_analyse``; path following ``_follow``)
     :class:`CheckConfig`, :func:`check_plans` (cached), :func:`draw_plans`,
-    :func:`run_plans`, :class:`PlanCheck`, :func:`calibration_table`, :func:`calibration_summary`,
-    :func:`wilson_interval`, :class:`FollowConfig`, :class:`PathFollower`,
-    :func:`log_checks` (Rerun recording).
+    :func:`run_plans`, :class:`PlanCheck`, :func:`arrival_calibration`, :func:`calibration_summary`,
+    :func:`wilson_interval` (of :mod:`travlib.metrics`), :class:`FollowConfig`, :class:`PathFollower`,
+    :func:`log_checks` (Rerun recording), :func:`is_turn`.
 Plots (:mod:`travlib.plan._plot`)
     :func:`plot_paths`, :func:`plot_tradeoff`, :func:`plot_reachability`,
     :func:`plot_calibration`, :func:`plot_edge_calibration`, :func:`plot_graph_window`.
@@ -31,16 +32,20 @@ import importlib
 # Names are imported on first use (PEP 562): ``travlib --help`` (which imports
 # ``travlib.plan.cli``) needs none of them, nor numba, pandas or pybullet.
 _EXPORTS = {
-    "_check": ("CheckConfig", "PlanCheck", "calibration_summary", "calibration_table", "check_plans",
-               "draw_plans", "run_plans", "wilson_interval"),
+    "_analyse": ("PlanCheck", "arrival_calibration", "calibration_summary"),
+    "_check": ("check_plans",),
+    "_check_config": ("CheckConfig",),
+    "_draw": ("draw_plans",),
+    "_execute": ("run_plans",),
     "_follow": ("FollowConfig", "PathFollower"),
-    "_graph": ("HEADINGS", "GraphConfig", "PlanningGraph"),
+    "_graph": ("HEADINGS", "GraphConfig", "PlanningGraph", "is_turn"),
     "_maps": ("PlanMap", "planning_map", "read_map", "slope_proxy_map", "load_planning_map"),
     "_plan": ("GoalSearch", "ParetoFront", "PlannedPath", "PlanResult", "most_probable_path", "pareto_front",
               "paths_table", "plan", "reachability", "select_paths", "shortest_path"),
     "_plot": ("plot_calibration", "plot_edge_calibration", "plot_graph_window", "plot_paths",
               "plot_reachability", "plot_tradeoff"),
     "_rerun": ("log_checks",),
+    "..metrics": ("wilson_interval",),
 }
 _MODULE_OF = {name: module for module, names in _EXPORTS.items() for name in names}
 _ALIASES = {"load_planning_map": "load_map"}
@@ -52,7 +57,8 @@ def __getattr__(name: str):
     module = _MODULE_OF.get(name)
     if module is None:
         raise AttributeError(f"module 'travlib.plan' has no attribute {name!r}")
-    value = getattr(importlib.import_module(f".{module}", __name__), _ALIASES.get(name, name))
+    value = getattr(importlib.import_module(module if module.startswith("..") else f".{module}", __name__),
+                    _ALIASES.get(name, name))
     globals()[name] = value
     return value
 

@@ -327,3 +327,10 @@ class PlanningGraph:
 
 
 __all__ = ["COST_TICK", "GraphConfig", "HEADINGS", "INF", "LENGTH_TICK_M", "PlanningGraph", "cost_ticks"]
+
+
+def is_turn(poses) -> np.ndarray:
+    """Whether each edge of a path of poses ``(M, 3)`` (``x_m, y_m, yaw_rad``) is a rotation in place
+    (its two poses at the same position): ``(M - 1,)`` bool."""
+    poses = np.asarray(poses)
+    return np.all(np.isclose(poses[1:, :2], poses[:-1, :2]), axis=1)

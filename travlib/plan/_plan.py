@@ -23,7 +23,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..errors import TravlibError
-from ._graph import COST_TICK, HEADINGS, PlanningGraph
+from ._graph import COST_TICK, HEADINGS, PlanningGraph, is_turn
 from ._search import INF, boa_star, dijkstra_lex, label_path, parent_path
 
 #: Kinds of :class:`PlannedPath`.
@@ -267,7 +267,7 @@ def paths_table(paths: list, indices=None, labels=None):
     rows = []
     for j, i in enumerate(indices):
         p = paths[i]
-        turns = int(np.sum(np.all(np.isclose(p.poses[1:, :2], p.poses[:-1, :2]), axis=1)))
+        turns = int(np.sum(is_turn(p.poses)))
         rows.append({"path": labels[j] if labels is not None else i,
                      "length_m": round(p.length_m, 2) if p.reachable else None,
                      "probability": float(p.probability), "edges": len(p.edge_probabilities), "turns": turns})

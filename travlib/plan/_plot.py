@@ -188,7 +188,7 @@ def plot_reachability(graph, reach: np.ndarray, ax=None, heightmap=None, start=N
 def plot_calibration(table, ax=None, min_count: int = 20, tolerance: float = 0.1):
     """Observed arrival rate against mean predicted path probability, per bin, with intervals.
 
-    ``table`` is :func:`travlib.plan.calibration_table`'s DataFrame. Bins with fewer than
+    ``table`` is :func:`travlib.plan.arrival_calibration`'s DataFrame. Bins with fewer than
     ``min_count`` paths are drawn hollow; the band shows the ``tolerance`` around the diagonal.
     """
     ax = _axes(ax)
@@ -270,14 +270,14 @@ def plot_graph_window(graph, tmap, centre_m, half_m: float = 1.0, ax=None, heigh
 def plot_edge_calibration(edges, ax=None, bins: int = 10):
     """Observed success of attempted edges against their predicted probability, moves and
     turns apart (``edges``: :meth:`travlib.plan.PlanCheck.edge_outcomes`)."""
-    from ._check import calibration_table
+    from ._analyse import arrival_calibration
 
     ax = _axes(ax)
     for kind, colour in (("move", "tab:green"), ("turn", "tab:purple")):
         e = edges[edges["kind"] == kind]
         if not len(e):
             continue
-        t = calibration_table(e["probability"], e["succeeded"], bins=bins)
+        t = arrival_calibration(e["probability"], e["succeeded"], bins=bins)
         t = t[t["paths"] > 0]
         ax.errorbar(t["mean_predicted"], t["arrived_rate"], yerr=[t["arrived_rate"] - t["ci_low"],
                     t["ci_high"] - t["arrived_rate"]], fmt="o", color=colour, capsize=3,

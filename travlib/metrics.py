@@ -1,4 +1,6 @@
-"""Scores of probabilistic classifiers: ACC, AUC, bootstrap intervals over runs, calibration.
+"""Scores of predicted probabilities: ACC, AUC, bootstrap intervals over runs, calibration,
+proportions (numpy; scikit-learn for the AUC). Used by the classifiers (:mod:`travlib.classify`,
+which re-exports them) and by the plan checks (:mod:`travlib.plan`).
 
 * :func:`score`: ACC (threshold 0.5) and AUC (scikit-learn) with 95 % intervals from a
   bootstrap **over runs** (whole runs are resampled with replacement: the samples of a run
@@ -15,6 +17,7 @@
   cannot (a model trained on a 50/50 view, calibrated on the natural class mix).
 * :func:`shift_prior`: Bayes' rule for a change of class prior, ``logit p' = logit p +
   logit(to) - logit(from)``.
+* :func:`wilson_interval`: the Wilson score interval of a proportion (plan checks' arrival rates).
 """
 
 from __future__ import annotations
@@ -252,3 +255,15 @@ def shift_prior(p: np.ndarray, from_positive: float, to_positive: float) -> np.n
     """
     shift = float(logit(to_positive) - logit(from_positive))
     return sigmoid(logit(p) + shift)
+
+
+def wilson_interval(k, n, z: float = 1.96) -> tuple[np.ndarray, np.ndarray]:
+    """Wilson score interval of a proportion ``k / n`` (arrays; NaN where ``n = 0``)."""
+    k, n = np.asarray(k, dtype=np.float64), np.asarray(n, dtype=np.float64)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        p = k / n
+        den = 1 + z**2 / n
+        centre = (p + z**2 / (2 * n)) / den
+        half = z * np.sqrt(p * (1 - p) / n + z**2 / (4 * n**2)) / den
+        lo, hi = np.clip(centre - half, 0, 1), np.clip(centre + half, 0, 1)
+        return np.fmin(lo, p), np.fmax(hi, p)              # p itself inside, whatever the rounding

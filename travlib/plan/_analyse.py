@@ -1,0 +1,171 @@
+"""Analysing executed plans (step 3 of :mod:`travlib.plan._check`): predicted path probabilities
+against observed arrivals (:func:`arrival_calibration`, statistics of :mod:`travlib.metrics`),
+every attempted edge's outcome and what is at fault when paths are not calibrated
+(:class:`PlanCheck`)."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import pandas as pd
+
+from ..metrics import reliability_curve, wilson_interval
+from ._graph import is_turn
+
+__all__ = ["PlanCheck", "arrival_calibration", "calibration_summary"]
+
+
+def arrival_calibration(predicted, observed, bins: int = 10, min_count: int = 20,
+                        tolerance: float = 0.1) -> pd.DataFrame:
+    """Per probability bin of the predicted path probabilities: count, mean prediction, observed
+    arrival rate and its 95 % Wilson interval (bins of :func:`travlib.metrics.reliability_curve`).
+
+    ``within`` is whether ``|observed rate - mean prediction| <= tolerance`` (None for bins
+    with fewer than ``min_count`` items). (Not :func:`travlib.classify.calibration_table`, which
+    is a classifier's ECE before and after calibration.)
+    """
+    predicted = np.asarray(predicted, dtype=np.float64)
+    observed = np.asarray(observed, dtype=bool)
+    curve = reliability_curve(observed, predicted, n_bins=bins)
+    edges = curve["edges"]
+    rows = []
+    for b in range(bins):
+        n = int(round(curve["count"][b]))
+        k = int(round(curve["positive_rate"][b] * n)) if n else 0
+        lo, hi = wilson_interval(k, n)
+        mean = float(curve["mean_predicted"][b]) if n else math.nan
+        rate = k / n if n else math.nan
+        rows.append({"bin_low": edges[b], "bin_high": edges[b + 1], "paths": n, "arrived": k,
+                     "mean_predicted": mean, "arrived_rate": rate, "ci_low": float(lo), "ci_high": float(hi),
+                     "within": (abs(rate - mean) <= tolerance) if n >= min_count else None})
+    return pd.DataFrame(rows)
+
+
+def calibration_summary(table: pd.DataFrame) -> dict:
+    """``bins_judged`` (bins with enough paths), ``bins_within`` (of those, within the tolerance)
+    and ``largest_gap`` (their largest |observed - predicted|, NaN if none) of an
+    :func:`arrival_calibration` table."""
+    judged = table[table["within"].notna()]
+    gap = float(np.abs(judged["arrived_rate"] - judged["mean_predicted"]).max()) if len(judged) else math.nan
+    return {"bins_judged": len(judged), "bins_within": int(judged["within"].sum()), "largest_gap": gap}
+
+
+@dataclass(frozen=True, eq=False)
+class PlanCheck:
+    """The executed plans of :func:`check_plans` (one row per path in ``results``)."""
+
+    results: pd.DataFrame
+    meta: dict
+
+    @property
+    def valid(self) -> pd.DataFrame:
+        """The results without excluded runs (physics failures)."""
+        return self.results[~self.results["excluded"]]
+
+    def calibration(self, predictor: str = "predicted", **kw) -> pd.DataFrame:
+        """:func:`arrival_calibration` of ``predictor``: a column (e.g. ``min_edge_probability``), or
+        ``"recalibrated"`` (:meth:`recalibrated_predictions`)."""
+        v = self.valid
+        p = (self.recalibrated_predictions().reindex(v["check_id"]).to_numpy() if predictor == "recalibrated"
+             else v[predictor])
+        return arrival_calibration(p, v["arrived"], **kw)
+
+    def edge_outcomes(self) -> pd.DataFrame:
+        """Every attempted edge: ``check_id, edge, kind ("move"/"turn"), probability, succeeded``.
+
+        Edges before the one the robot was on when it failed succeeded, that one failed;
+        all edges of an arrived path succeeded; later edges are not attempted.
+        """
+        rows = []
+        for r in self.valid.itertuples():
+            poses, probs = r.poses, r.edge_probabilities
+            turn = is_turn(poses)
+            last = len(probs) - 1 if r.arrived else min(int(r.edge_reached), len(probs) - 1)
+            for e in range(last + 1):
+                rows.append((r.check_id, e, "turn" if turn[e] else "move", float(probs[e]),
+                             bool(r.arrived or e < last)))
+        return pd.DataFrame(rows, columns=["check_id", "edge", "kind", "probability", "succeeded"])
+
+    def recalibrated_predictions(self, bins: int = 10) -> pd.Series:
+        """Path probabilities recomputed with *observed* edge success rates (in-sample).
+
+        Each edge's predicted probability is replaced by the success rate of the attempted
+        edges of its kind (move, turn) in its probability bin (the bin's whole kind when
+        the bin is empty), and a path's probability is again the product. If these paths
+        are calibrated while the original ones are not, the edges' probabilities (the
+        classifiers) were at fault, not the independence of the edges (the Markov
+        assumption). Indexed by ``check_id``.
+        """
+        e = self.edge_outcomes()
+        edges = np.linspace(0, 1, bins + 1)[1:-1]
+        rate = {}
+        for kind, grp in e.groupby("kind"):
+            b = np.digitize(grp["probability"], edges)
+            per_bin = grp.groupby(b)["succeeded"].mean()
+            rate[kind] = np.array([per_bin.get(i, grp["succeeded"].mean()) for i in range(bins)])
+        out = {}
+        for r in self.valid.itertuples():
+            turn = is_turn(r.poses)
+            b = np.digitize(r.edge_probabilities, edges)
+            p = [rate.get("turn" if t else "move", np.ones(bins))[i] for t, i in zip(turn, b, strict=True)]
+            out[r.check_id] = float(np.prod(p))
+        return pd.Series(out, name="recalibrated")
+
+    def edge_bias(self) -> pd.DataFrame:
+        """Per kind of edge (index ``"move"``, ``"turn"``): ``edges`` attempted, their ``mean_predicted``
+        probability, the ``observed`` success rate and ``observed - predicted``."""
+        out = self.edge_outcomes().groupby("kind").agg(edges=("probability", "size"),
+                                                       mean_predicted=("probability", "mean"),
+                                                       observed=("succeeded", "mean"))
+        out["observed - predicted"] = out["observed"] - out["mean_predicted"]
+        return out
+
+    def verdict(self, **calibration_kw) -> dict:
+        """Whether the paths are calibrated and, if not, what is at fault (chapter 8's reading).
+
+        ``scores``: :func:`calibration_summary` of three ways to score a path, the product of the
+        predicted edge probabilities (the planner's), the product of the edges' observed rates
+        (:meth:`recalibrated_predictions`) and the least probable edge alone; ``met``: every judged
+        bin of the first within the tolerance; ``classifiers_at_fault``: observed edge rates put a
+        larger share of bins within it (then the edges' probabilities are wrong, not their
+        independence); ``worst_kind``: the kind of edge of :meth:`edge_bias` furthest off;
+        ``text``: the verdict in words. ``calibration_kw`` go to :func:`arrival_calibration`.
+        """
+        ways = {"(a) product of predicted edges": "predicted",
+                "(c) product of observed edge rates": "recalibrated",
+                "(d) least probable edge": "min_edge_probability"}
+        scores = {name: calibration_summary(self.calibration(col, **calibration_kw))
+                  for name, col in ways.items()}
+        a, c = scores["(a) product of predicted edges"], scores["(c) product of observed edge rates"]
+        met = a["bins_judged"] > 0 and a["bins_within"] == a["bins_judged"]
+        bias = self.edge_bias()
+        worst = str(bias["observed - predicted"].abs().idxmax()) if len(bias) else None
+        at_fault = c["bins_within"] / max(c["bins_judged"], 1) > a["bins_within"] / max(a["bins_judged"], 1)
+        if met:
+            text = f"Target met: all {a['bins_judged']} judged bins within the tolerance."
+        else:
+            off = a["bins_judged"] - a["bins_within"]
+            text = (f"Target missed: {off} of {a['bins_judged']} judged bins off by more than the tolerance "
+                    f"(largest gap {a['largest_gap']:.2f}). ")
+            if at_fault:
+                text += (f"With observed edge rates {c['bins_within']} of {c['bins_judged']} bins are "
+                         f"within it (against {a['bins_within']} of {a['bins_judged']}): the classifiers' "
+                         "edge probabilities are the main fault")
+            else:
+                text += ("Observed edge rates do not fix it: the Markov product itself (correlated edges) "
+                         "is at fault")
+            if worst is not None:
+                text += (f"; the most biased edges are the {worst}s (observed - predicted "
+                         f"{bias.loc[worst, 'observed - predicted']:+.3f} over {bias.loc[worst, 'edges']} "
+                         "attempts).")
+        return {"scores": scores, "met": met, "classifiers_at_fault": bool(at_fault), "worst_kind": worst,
+                "text": text}
+
+    def failed_edges(self) -> pd.DataFrame:
+        """The edge each failed path failed on: ``check_id, edge, kind, probability, outcome``."""
+        e = self.edge_outcomes()
+        e = e[~e["succeeded"]].drop(columns="succeeded")
+        outcome = self.valid.set_index("check_id")["outcome"]
+        return e.assign(outcome=outcome.reindex(e["check_id"]).to_numpy()).reset_index(drop=True)

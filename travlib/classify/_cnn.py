@@ -1,6 +1,6 @@
 """The paper's CNN as a travlib model: early stopping, calibration; kinds ``cnn`` and ``turn-cnn``.
 
-Training (:meth:`CNNModel.fit`)
+Training (:meth:`CNNModel.fit`, the loop in :mod:`travlib.classify._cnn_train`)
     Mini-batches of float32 patches gathered from the datasets' float16 memmaps; the
     categorical cross-entropy of the paper (weighted per class when the split's balance is
     ``"weights"``); the paper's Adadelta (Keras' defaults of 2017: ``lr = 1.0``,
@@ -38,44 +38,24 @@ Determinism
 
 from __future__ import annotations
 
-import copy
-import sys
 import time
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from ..errors import ModelError, require_positive
-from ..metrics import accuracy, auc, sigmoid
+from ..metrics import sigmoid
 from ._base import Model, register_kind
 from ._calibration import calibrate, check_calibration, validation_metrics
+from ._cnn_train import AUGMENTATIONS, augment, net_logits, patchset_logits, train_network
 from ._data import SplitConfig
 from ._net import TraversabilityNet
 
+__all__ = ["AUGMENTATIONS", "INITS", "OPTIMIZERS", "CNNConfig", "CNNModel", "TurnCNNConfig", "TurnCNNModel",
+           "augment"]
+
 OPTIMIZERS = ("adadelta", "adam")
 INITS = ("keras", "torch")
-#: Training-time symmetries of a patch (rows: across the robot, columns: along its heading).
-AUGMENTATIONS = ("mirror", "rot180")
-
-
-def augment(patches: np.ndarray, kinds: tuple, rng: np.random.Generator) -> np.ndarray:
-    """``patches`` (n x rows x cols) with each symmetry of ``kinds`` applied to a random half.
-
-    ``"mirror"`` flips the rows (across the heading axis), ``"rot180"`` rows and columns. A
-    new array when anything is applied; ``patches`` itself when ``kinds`` is empty.
-    """
-    if not kinds:
-        return patches
-    out = np.array(patches, copy=True)
-    for kind in kinds:
-        pick = rng.random(len(out)) < 0.5
-        if kind == "mirror":
-            out[pick] = out[pick, ::-1, :]
-        elif kind == "rot180":
-            out[pick] = out[pick, ::-1, ::-1]
-        else:
-            raise ModelError(f"unknown augmentation {kind!r}; choose from {', '.join(AUGMENTATIONS)}")
-    return out
 
 
 @dataclass(frozen=True)
@@ -170,28 +150,6 @@ class CNNConfig:
                 raise ModelError(f"CNNConfig.{name} must be at least 1, got {getattr(self, name)}")
 
 
-def _new_net(config: CNNConfig) -> TraversabilityNet:
-    """A freshly initialised network (seeded, without touching the global torch RNG)."""
-    import torch
-
-    with torch.random.fork_rng():
-        torch.manual_seed(config.seed)
-        net = TraversabilityNet(offset_invariant=config.offset_invariant)
-        if config.init == "keras":
-            for layer in (net.conv1, net.conv2, net.conv3, net.fc1, net.fc2):
-                torch.nn.init.xavier_uniform_(layer.weight)
-                torch.nn.init.zeros_(layer.bias)
-    return net
-
-
-def _optimizer(net, config: CNNConfig):
-    import torch
-
-    if config.optimizer == "adadelta":
-        return torch.optim.Adadelta(net.parameters(), lr=config.lr or 1.0, rho=0.95, eps=1e-7)
-    return torch.optim.Adam(net.parameters(), lr=config.lr or 1e-3)
-
-
 @register_kind
 class CNNModel(Model):
     """The paper's CNN (:class:`~travlib.classify.TraversabilityNet`) for traversability.
@@ -224,14 +182,7 @@ class CNNModel(Model):
     # ----------------------------------------------------------- prediction
     def logits(self, patches: np.ndarray, batch_size: int = 256) -> np.ndarray:
         """Raw logits ``(N, 2)`` float32 (before the temperature) of float patches ``(N, m, m)``."""
-        import torch
-
-        out = np.empty((len(patches), 2), dtype=np.float32)
-        with torch.inference_mode():
-            for a in range(0, len(patches), batch_size):
-                x = torch.from_numpy(np.asarray(patches[a:a + batch_size], dtype=np.float32))[:, None]
-                out[a:a + batch_size] = self.net(x).numpy()
-        return out
+        return net_logits(self.net, patches, batch_size)
 
     def raw_margins(self, patches: np.ndarray) -> np.ndarray:
         """The trained network's log odds ``z1 - z0`` before calibration (folded bias taken off), float64."""
@@ -258,11 +209,7 @@ class CNNModel(Model):
 
     # ------------------------------------------------------------- training
     def _set_logits(self, patchset, batch_size: int = 2048) -> np.ndarray:
-        out = np.empty((len(patchset), 2), dtype=np.float32)
-        for a in range(0, len(patchset), batch_size):
-            rows = np.arange(a, min(a + batch_size, len(patchset)))
-            out[a:a + batch_size] = self.logits(patchset.patches(rows))
-        return out
+        return patchset_logits(self.net, patchset, batch_size)
 
     def fit(self, split, progress: bool = True, on_epoch=None) -> CNNModel:
         """Train on ``split`` (module docstring); returns ``self``.
@@ -270,10 +217,6 @@ class CNNModel(Model):
         ``on_epoch(epoch, net, row)``, if given, is called after each epoch with the network (eval
         mode) and the epoch's history row; returning ``True`` stops training (benchmarks).
         """
-        import torch
-        from torch.nn import functional as F
-        from tqdm import tqdm
-
         if split.label_kind != self.label_kind:
             raise ModelError(f"a {self.kind} model learns {self.label_kind!r} labels; the training data is "
                              f"labelled {split.label_kind!r}" + (" (use kind turn-cnn)" if self.kind == "cnn"
@@ -281,79 +224,8 @@ class CNNModel(Model):
         cfg = self.config
         self.robot = split.robot
         t0 = time.perf_counter()
-        threads = torch.get_num_threads()
-        torch.set_num_threads(cfg.threads)
-        try:
-            net = _new_net(cfg)
-            net = net.to(memory_format=torch.channels_last)  # faster CPU convolutions; same numbers
-            opt = _optimizer(net, cfg)
-            rng = np.random.default_rng(cfg.seed)
-            train, val = split.train, split.val
-            n = len(train)
-            if n == 0:
-                raise ModelError("the training split is empty")
-            per_epoch = int(cfg.samples_per_epoch or n)
-            y_all = torch.from_numpy(train.labels.astype(np.int64))
-            w_all = torch.from_numpy(train.weights.astype(np.float32))
-            history, best, best_loss, stale = [], None, np.inf, 0
-            val_epoch = val
-            if cfg.val_samples is not None and len(val) > cfg.val_samples:
-                from ._data import PatchSet
-
-                keep = np.random.default_rng(cfg.seed).choice(len(val), cfg.val_samples, replace=False)
-                keep = np.sort(keep)
-                val_epoch = PatchSet(val.datasets, val.ds_index[keep], val.rows[keep], val.weights[keep])
-            for epoch in range(1, cfg.max_epochs + 1):
-                net.train()
-                order = rng.permutation(n) if per_epoch >= n else rng.choice(n, per_epoch, replace=False)
-                if per_epoch > n:
-                    order = np.concatenate([order, rng.integers(0, n, per_epoch - n)])
-                t_epoch = time.perf_counter()
-                total, seen = 0.0, 0
-                bar = tqdm(range(0, per_epoch, cfg.batch_size), unit="batch", leave=False, file=sys.stderr,
-                           desc=f"{self.kind} epoch {epoch}/{cfg.max_epochs}",
-                           disable=None if progress else True)
-                for a in bar:
-                    idx = order[a:a + cfg.batch_size]
-                    x = torch.from_numpy(augment(train.patches(idx), cfg.augment, rng))[:, None]
-                    x = x.contiguous(memory_format=torch.channels_last)
-                    w = w_all[idx]
-                    loss = (F.cross_entropy(net(x), y_all[idx], reduction="none") * w).sum() / w.sum()
-                    opt.zero_grad(set_to_none=True)
-                    loss.backward()
-                    opt.step()
-                    total += float(loss.detach()) * len(idx)
-                    seen += len(idx)
-                    bar.set_postfix(loss=f"{total / seen:.4f}", refresh=False)
-                bar.close()
-                net.eval()
-                self.net = net
-                dt = time.perf_counter() - t_epoch
-                row = {"epoch": epoch, "train_loss": total / seen, "train_s": round(dt, 3),
-                       "samples_per_s": round(seen / max(dt, 1e-9), 1)}
-                if len(val):
-                    z = self._set_logits(val_epoch)
-                    p = torch.softmax(torch.from_numpy(z), 1)[:, 1].double().numpy()
-                    yv = val_epoch.labels
-                    val_loss = float(np.average(F.cross_entropy(torch.from_numpy(z), torch.from_numpy(
-                        yv.astype(np.int64)), reduction="none").numpy(), weights=val_epoch.weights))
-                    row.update(val_loss=val_loss, val_acc=accuracy(yv, p), val_auc=auc(yv, p))
-                    if val_loss < best_loss - 1e-6:
-                        best_loss, best, stale = val_loss, copy.deepcopy(net.state_dict()), 0
-                    else:
-                        stale += 1
-                else:
-                    best = copy.deepcopy(net.state_dict())
-                history.append(row)
-                stop = bool(on_epoch(epoch, net, row)) if on_epoch is not None else False
-                if progress:
-                    print(f"{self.kind} epoch {epoch}: " + ", ".join(
-                        f"{k} {v:.4f}" for k, v in row.items() if isinstance(v, float) and k != "train_s"),
-                        file=sys.stderr)
-                if stop or (len(val) and stale >= cfg.patience):
-                    break
-        finally:
-            torch.set_num_threads(threads)
+        trained = train_network(cfg, split, self.kind, progress=progress, on_epoch=on_epoch)
+        best, history, best_loss = trained.state, trained.history, trained.best_loss
         net = TraversabilityNet(offset_invariant=cfg.offset_invariant)  # contiguous weights, as after loading
         net.load_state_dict({k: v.contiguous() for k, v in best.items()})
         self.net = net.eval()

@@ -220,7 +220,7 @@ def import_runs(
         settings the dataset carries.
     """
     from ..cache import mark_used
-    from ..sim.dataset import META, DatasetSpec, load_dataset, spec_terrains, write_dataset
+    from ..sim.dataset import META, DatasetSpec, RunRecord, load_dataset, spec_terrains, write_dataset
     from ..sim.robots import get_robot
     from ..sim.run_config import RunConfig
     from ..sources import read_heightmap
@@ -284,23 +284,12 @@ def import_runs(
     done = {}
     for i, pr in enumerate(prepared):
         p = pr.poses
-        done[i] = {
-            "run_id": i,
-            "terrain_index": 0,
-            "terrain": hm.name,
-            "mode": pr.run.mode,
-            "x0_m": float(p["x_m"].iloc[0]),
-            "y0_m": float(p["y_m"].iloc[0]),
-            "yaw0_rad": float(p["yaw_rad"].iloc[0]),
-            "end_reason": pr.end_reason,
-            "excluded": False,
-            "sim_time_s": float(p["t_s"].iloc[-1]),
-            "wall_time_s": 0.0,
-            "source_run": pr.run.run,
-            "poses": p.reset_index(drop=True),
-        }
-        if pr.turn_window_s is not None:
-            done[i].update(turn_window_s=pr.turn_window_s, label_every_s=pr.turn_window_s)
+        done[i] = RunRecord(
+            run_id=i, terrain_index=0, terrain=hm.name, mode=pr.run.mode,
+            x0_m=float(p["x_m"].iloc[0]), y0_m=float(p["y_m"].iloc[0]), yaw0_rad=float(p["yaw_rad"].iloc[0]),
+            end_reason=pr.end_reason, excluded=False, sim_time_s=float(p["t_s"].iloc[-1]), wall_time_s=0.0,
+            source_run=pr.run.run, poses=p.reset_index(drop=True),
+            turn_window_s=pr.turn_window_s, label_every_s=pr.turn_window_s)
     work = folder.parent / f".{folder.name}.importing-{os.getpid()}"
     shutil.rmtree(work, ignore_errors=True)
     work.mkdir(parents=True)

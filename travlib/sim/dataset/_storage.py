@@ -20,6 +20,7 @@ from ...errors import TravlibError
 from ...heightmap import Heightmap
 from ...patches import extract_patches
 from ..run_config import FAILURE_REASONS, turn_window_s
+from ._records import RunLabels, RunRecord
 from ._spec import FORMAT_VERSION, DatasetSpec, terrains_digest
 
 #: The files of a dataset folder (layout in :mod:`travlib.sim.dataset`) and the patches' dtype.
@@ -56,40 +57,40 @@ def _write_parquet(path: Path, table, meta: dict[str, str]) -> None:
         pq.write_table(table, fh, compression="zstd")
 
 
-def _run_frame(r: dict, spec: DatasetSpec):
+def _run_frame(r: RunRecord, spec: DatasetSpec):
     """Poses of one run as an Arrow table, with the run's columns in front."""
     import pyarrow as pa
 
-    poses = r["poses"]
+    poses = r.poses
     n = len(poses)
-    cols = {"run_id": pa.array(np.full(n, r["run_id"], dtype=np.int64)),
-            "terrain": pa.array([r["terrain"]] * n, type=pa.string()),
+    cols = {"run_id": pa.array(np.full(n, r.run_id, dtype=np.int64)),
+            "terrain": pa.array([r.terrain] * n, type=pa.string()),
             "seed": pa.array(np.full(n, spec.seed, dtype=np.int64)),
             "robot": pa.array([spec.robot] * n, type=pa.string()),
-            "mode": pa.array([r["mode"]] * n, type=pa.string()),
-            "end_reason": pa.array([r["end_reason"]] * n, type=pa.string()),
-            "excluded": pa.array(np.full(n, r["excluded"], dtype=bool))}
+            "mode": pa.array([r.mode] * n, type=pa.string()),
+            "end_reason": pa.array([r.end_reason] * n, type=pa.string()),
+            "excluded": pa.array(np.full(n, r.excluded, dtype=bool))}
     for c in poses.columns:
         cols[str(c)] = pa.array(np.asarray(poses[c], dtype=np.float64))
     return pa.table(cols)
 
 
-def _write_chunk(folder: Path, results: list[dict], spec: DatasetSpec) -> Path:
+def write_chunk(folder: Path, results: list[RunRecord], spec: DatasetSpec) -> Path:
     """``runs/runs-AAAAAA-BBBBBB.parquet``: the poses of one task's runs and their summaries."""
     import pyarrow as pa
 
-    summaries = [{k: v for k, v in r.items() if k != "poses"} for r in results]
-    path = folder / "runs" / f"runs-{results[0]['run_id']:06d}-{results[-1]['run_id']:06d}.parquet"
+    summaries = [r.summary() for r in results]
+    path = folder / "runs" / f"runs-{results[0].run_id:06d}-{results[-1].run_id:06d}.parquet"
     _write_parquet(path, pa.concat_tables([_run_frame(r, spec) for r in results]),
                    {**_file_meta(spec), "travlib.runs": json.dumps(summaries, sort_keys=True)})
     return path
 
 
-def _read_chunks(folder: Path, spec: DatasetSpec) -> dict[int, dict]:
+def read_chunks(folder: Path, spec: DatasetSpec) -> dict[int, RunRecord]:
     """Runs already simulated in ``folder/runs`` (the first copy of a run wins)."""
     import pyarrow.parquet as pq
 
-    done: dict[int, dict] = {}
+    done: dict[int, RunRecord] = {}
     runs_dir = folder / "runs"
     if not runs_dir.is_dir():
         return done
@@ -106,12 +107,14 @@ def _read_chunks(folder: Path, spec: DatasetSpec) -> dict[int, dict]:
             rid = int(s["run_id"])
             if rid not in done:
                 rows = df[df["run_id"] == rid]
-                done[rid] = {**s, "poses": rows.drop(columns=list(RUN_COLUMNS)).reset_index(drop=True)}
+                poses = rows.drop(columns=list(RUN_COLUMNS)).reset_index(drop=True)
+                done[rid] = RunRecord.from_summary(s, poses)
     return done
 
 
 # ================================================================ final files
-def _write_terrains(folder: Path, terrains: list[Heightmap]) -> None:
+def write_terrains(folder: Path, terrains: list[Heightmap]) -> None:
+    """``terrains/<name>.tif`` of each terrain not written yet (what workers and resumed runs read)."""
     from ...io import save_geotiff
 
     for hm in terrains:
@@ -123,18 +126,18 @@ def _write_terrains(folder: Path, terrains: list[Heightmap]) -> None:
 SAMPLE_POSE_COLUMNS = ("t_s", "x_m", "y_m", "z_m", "roll_rad", "pitch_rad", "yaw_rad")
 
 
-def _run_row(i: int, r: dict, lb: dict) -> dict:
-    keep = lb["keep"]
-    return {"run_id": i, "terrain": r["terrain"], "mode": r["mode"], "x0_m": r["x0_m"], "y0_m": r["y0_m"],
-            "yaw0_rad": r["yaw0_rad"], "end_reason": r["end_reason"], "excluded": r["excluded"],
-            "sim_time_s": r["sim_time_s"], "n_poses": len(r["poses"]),
-            "n_labelled": int(lb["labelled"].sum()),
-            "n_invalid_patch": int((lb["labelled"] & ~lb["valid"]).sum()), "n_samples": int(keep.sum()),
-            "n_positive": int((keep & lb["label"]).sum()), "n_stop_sites": int(lb["site"].max() + 1),
-            "source_run": str(r.get("source_run", ""))}
+def _run_row(i: int, r: RunRecord, lb: RunLabels) -> dict:
+    keep = lb.keep
+    return {"run_id": i, "terrain": r.terrain, "mode": r.mode, "x0_m": r.x0_m, "y0_m": r.y0_m,
+            "yaw0_rad": r.yaw0_rad, "end_reason": r.end_reason, "excluded": r.excluded,
+            "sim_time_s": r.sim_time_s, "n_poses": len(r.poses),
+            "n_labelled": int(lb.labelled.sum()),
+            "n_invalid_patch": int((lb.labelled & ~lb.valid).sum()), "n_samples": int(keep.sum()),
+            "n_positive": lb.positives, "n_stop_sites": int(lb.site.max() + 1),
+            "source_run": str(r.source_run or "")}
 
 
-def _samples_table(spec: DatasetSpec, rids, done: dict, labels: dict):
+def _samples_table(spec: DatasetSpec, rids, done: dict[int, RunRecord], labels: dict[int, RunLabels]):
     """One row per kept pose of runs ``rids``, in run then time order (the patch order)."""
     import pyarrow as pa
 
@@ -145,19 +148,19 @@ def _samples_table(spec: DatasetSpec, rids, done: dict, labels: dict):
     sites = 0                                   # stop sites of the runs before: run-local ids -> dataset ids
     for i in rids:
         r, lb = done[i], labels[i]
-        idx = np.nonzero(lb["keep"])[0]
-        local = lb["site"][idx]
+        idx = np.nonzero(lb.keep)[0]
+        local = lb.site[idx]
         cols["stop_site"].append(np.where(local >= 0, local + sites, -1))
         sites += int(local.max() + 1) if len(local) else 0
         cols["run_id"].append(np.full(len(idx), i, dtype=np.int64))
-        cols["terrain"].extend([r["terrain"]] * len(idx))
-        cols["mode"].extend([r["mode"]] * len(idx))
+        cols["terrain"].extend([r.terrain] * len(idx))
+        cols["mode"].extend([r.mode] * len(idx))
         cols["pose_index"].append(idx.astype(np.int32))
         for c in SAMPLE_POSE_COLUMNS:
-            cols[c].append(r["poses"][c].to_numpy(dtype=np.float64)[idx])
-        cols["label"].append(lb["label"][idx])
-        cols[kind].append(lb["label"][idx])
-        cols[value_col].append(lb["value"][idx].astype(np.float64))
+            cols[c].append(r.poses[c].to_numpy(dtype=np.float64)[idx])
+        cols["label"].append(lb.label[idx])
+        cols[kind].append(lb.label[idx])
+        cols[value_col].append(lb.value[idx].astype(np.float64))
     types = {"run_id": pa.int64(), "terrain": pa.string(), "mode": pa.string(), "pose_index": pa.int32(),
              "label": pa.bool_(), kind: pa.bool_(), "stop_site": pa.int64()}
     arrays = {}
@@ -182,7 +185,7 @@ def _write_patches(path: Path, samples, spec: DatasetSpec, terrain_of_run) -> No
         del mm
 
 
-def _counts(run_rows: list[dict], done: dict, n_samples: int, n_poses: int) -> dict:
+def _counts(run_rows: list[dict], done: dict[int, RunRecord], n_samples: int, n_poses: int) -> dict:
     reasons: dict[str, int] = {}
     excluded: dict[str, int] = {}
     for row in run_rows:
@@ -202,20 +205,41 @@ def _counts(run_rows: list[dict], done: dict, n_samples: int, n_poses: int) -> d
             "unlabelled_poses": int(sum(row["n_poses"] - row["n_labelled"] for row in kept)),
             "invalid_patches": int(sum(row["n_invalid_patch"] for row in run_rows)),
             "simulated_seconds": float(sum(row["sim_time_s"] for row in run_rows)),
-            "run_wall_seconds": float(sum(done[row["run_id"]]["wall_time_s"] for row in run_rows)),
+            "run_wall_seconds": float(sum(done[row["run_id"]].wall_time_s for row in run_rows)),
             "simulated_runs_total": len(done)}
 
 
-def _finish(spec, folder, terrains, by_name, done, labels, k, recording, wall_s, extra_meta=None,
-            reference=None, patches: bool = True) -> Dataset:
-    """Assemble the final files from runs ``0 .. k-1``, then write ``meta.json`` (last).
+@dataclass(frozen=True, eq=False)
+class FinalFiles:
+    """What the final files hold besides the runs (:func:`write_final_files`).
 
-    ``extra_meta`` is merged into ``meta.json``; ``reference`` (poses of other runs with the
-    same run ids, e.g. the recorded runs a replay follows) is drawn in the recording too; without
-    ``patches`` no ``patches.npy`` is written (a replay judged on trajectories only).
+    Attributes
+    ----------
+    recording : bool
+        Write ``recording.rrd``.
+    extra_meta : dict, optional
+        More keys for ``meta.json`` (a replay's or an import's provenance).
+    reference : pandas.DataFrame, optional
+        Poses of other runs with the same run ids (the recorded runs a replay follows), drawn in
+        the recording too.
+    patches : bool
+        Write ``patches.npy`` (a replay judged on its trajectories alone needs none).
     """
+
+    recording: bool = True
+    extra_meta: dict | None = None
+    reference: object = None
+    patches: bool = True
+
+
+def write_final_files(folder: Path, spec: DatasetSpec, terrains: list[Heightmap], done: dict[int, RunRecord],
+                      labels: dict[int, RunLabels], k: int, wall_s: float,
+                      files: FinalFiles = FinalFiles()) -> Dataset:
+    """Assemble the final files from runs ``0 .. k-1``, then write ``meta.json`` (last)."""
     import pyarrow as pa
 
+    by_name = {hm.name: hm for hm in terrains}
+    recording, extra_meta, patches = files.recording, files.extra_meta, files.patches
     rids = list(range(k))
     file_meta = _file_meta(spec)
     traj = pa.concat_tables([_run_frame(done[i], spec) for i in rids])
@@ -225,16 +249,16 @@ def _finish(spec, folder, terrains, by_name, done, labels, k, recording, wall_s,
     samples = _samples_table(spec, rids, done, labels)
     _write_parquet(folder / SAMPLES, samples, file_meta)
     if patches:
-        _write_patches(folder / PATCHES, samples, spec, lambda i: by_name[done[i]["terrain"]])
+        _write_patches(folder / PATCHES, samples, spec, lambda i: by_name[done[i].terrain])
     if recording:
         from ..rerun_log import log_batch
 
         rb = spec.robot_spec
-        pose_class = np.concatenate([np.where(labels[i]["keep"], labels[i]["label"].astype(np.int8), -1)
+        pose_class = np.concatenate([np.where(labels[i].keep, labels[i].label.astype(np.int8), -1)
                                      for i in rids])
         log_batch(folder / RECORDING, terrains, traj.to_pandas(), pose_class,
                   robot_size_m=(rb.length_m, rb.width_m, rb.height_m), recording_id=config_hash(spec),
-                  name=f"travlib dataset {spec.name}", reference=reference)
+                  name=f"travlib dataset {spec.name}", reference=files.reference)
     terrain_info = [{"name": hm.name, "file": f"terrains/{hm.name}.tif", "resolution_m": hm.resolution_m,
                      "shape_px": list(hm.shape), "family": hm.meta.get("family")} for hm in terrains]
     meta = describe(spec, kind="dataset", format=FORMAT_VERSION, name=spec.name, label_kind=spec.label_kind,

@@ -13,11 +13,12 @@ It uses :mod:`travlib.sim` (runs, labels, datasets) and the heightmap readers; n
 below it imports it.
 """
 
+from ._compare import REPORT_KEYS, ReplayReport, ReplayRules, compare
 from ._fit import DEFAULT_PARAMS, FIT_PARAMS, FitResult, fit_robot, write_fit
 from ._height import HeightFit, fit_height_scale, rest_height_m, wheel_rest_height_m
 from ._import import FORMATS, ImportReport, import_runs, imported_runs, read_runs, turn_window_for
 from ._paper import LANDING_S, ROW_PERIOD_S, read_paper_gazebo
-from ._replay import REPORT_KEYS, ReplayReport, load_report, replay
+from ._replay import load_report, replay
 from ._report import paper_runs_table, parting_runs, plot_replay_pairs, replay_table
 from ._shipped import (
     PAPER_START_S,
@@ -31,11 +32,11 @@ from ._shipped import (
 )
 from ._table import POSE_COLUMNS, RUN_MODES, TABLE_COLUMNS, RecordedRun, Skipped, read_table, write_table
 
-__all__ = ["cached_replay", "DEFAULT_PARAMS", "fit_height_scale", "FIT_PARAMS", "fit_robot", "FitResult",
-           "FORMATS", "HeightFit", "import_runs", "imported_runs", "ImportReport", "LANDING_S",
-           "load_report", "paper_dataset", "paper_height_scales", "paper_runs_file", "paper_runs_table",
-           "PAPER_START_S", "PAPER_TERRAINS", "PAPER_TURN_TERRAINS", "parting_runs", "plot_replay_pairs",
-           "POSE_COLUMNS", "read_paper_gazebo", "read_runs", "read_table", "RecordedRun", "replay",
-           "replay_table", "ReplayReport", "REPORT_KEYS", "rest_height_m", "robot_file", "ROW_PERIOD_S",
-           "RUN_MODES", "Skipped", "TABLE_COLUMNS", "turn_window_for", "wheel_rest_height_m",
-           "write_fit", "write_table"]
+__all__ = ["cached_replay", "compare", "DEFAULT_PARAMS", "fit_height_scale", "FIT_PARAMS", "fit_robot",
+           "FitResult", "FORMATS", "HeightFit", "import_runs", "imported_runs", "ImportReport",
+           "LANDING_S", "load_report", "paper_dataset", "paper_height_scales", "paper_runs_file",
+           "paper_runs_table", "PAPER_START_S", "PAPER_TERRAINS", "PAPER_TURN_TERRAINS", "parting_runs",
+           "plot_replay_pairs", "POSE_COLUMNS", "read_paper_gazebo", "read_runs", "read_table",
+           "RecordedRun", "replay", "replay_table", "ReplayReport", "ReplayRules", "REPORT_KEYS",
+           "rest_height_m", "robot_file", "ROW_PERIOD_S", "RUN_MODES", "Skipped", "TABLE_COLUMNS",
+           "turn_window_for", "wheel_rest_height_m", "write_fit", "write_table"]

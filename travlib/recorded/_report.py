@@ -69,7 +69,7 @@ def parting_runs(replay_dir, n: int = 4) -> pd.DataFrame:
     largest final distance first), from a replay folder's ``replay_runs.parquet``."""
     from pathlib import Path
 
-    from ._replay import RUNS_FILE
+    from ._compare import RUNS_FILE
 
     rows = pd.read_parquet(Path(replay_dir) / RUNS_FILE)
     rows = rows[~rows["excluded"].astype(bool)]

@@ -138,7 +138,8 @@ def cached_replay(
     from ..cache import entry_path, mark_used
     from ..sim.dataset import FORMAT_VERSION, load_dataset
     from ..sim.robots import get_robot
-    from ._replay import REPORT_FILE, replay
+    from ._compare import REPORT_FILE
+    from ._replay import replay
 
     spec = get_robot(robot)
     key = {

@@ -33,7 +33,7 @@ from collections.abc import Iterator
 from pathlib import Path
 
 from ..errors import TravlibError
-from .robots import WHEEL_SHAPES, RobotSpec
+from .robot_spec import WHEEL_SHAPES, RobotSpec
 
 _WHEELS = (("front_left", +1, +1), ("front_right", +1, -1), ("rear_left", -1, +1), ("rear_right", -1, -1))
 _RING_SPHERES = 16

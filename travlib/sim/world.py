@@ -34,7 +34,7 @@ from ..errors import TravlibError
 from ._quiet import quiet_c_output
 from .ground import UNKNOWN_DEPTH_M, Terrain, TerrainGrid, ground_texture_m, terrain_grid, unknown_fill_height
 from .physics import PhysicsConfig
-from .robots import RobotSpec
+from .robot_spec import RobotSpec
 from .urdf import urdf_path
 
 __all__ = ["GRAVITY_MPS2", "GROUND_FRICTION", "UNKNOWN_DEPTH_M", "PhysicsConfig", "RobotHandle", "Simulator",

@@ -62,11 +62,27 @@ of 0.5 mm below 1 m and 2 mm below 4 m, far under the maps' own accuracy.
 
 # The modules behind this package: _spec (DatasetSpec, the named datasets, terrains, cache key),
 # _records (the typed records of a run's plan, result and labels),
-# _runs (simulating and labelling runs, worker tasks), _storage (the folder's files, Dataset,
-# load_dataset) and _generate (generate_dataset, cached_dataset). Every name below was
-# importable from travlib.sim.dataset before it became a package, and still is.
+# _runs (simulating and labelling runs, worker tasks), _storage (writing the folder's files),
+# _loading (its layout, Dataset, load_dataset) and _generate (generate_dataset, cached_dataset).
+# Every name below was importable from travlib.sim.dataset before it became a package, and still is.
 from ...config import config_hash  # noqa: F401  (tests use travlib.sim.dataset.config_hash)
 from ._generate import cached_dataset, generate_dataset, write_dataset
+from ._loading import (  # noqa: F401
+    DATASET_TARGETS,
+    META,
+    PATCH_DTYPE,
+    PATCHES,
+    RECORDING,
+    RUN_COLUMNS,
+    RUNS,
+    SAMPLE_POSE_COLUMNS,
+    SAMPLES,
+    SPEC,
+    TRAJECTORIES,
+    Dataset,
+    dataset_checks,
+    load_dataset,
+)
 from ._records import RunLabels, RunPlan, RunRecord
 from ._runs import label_run, run_plan, simulate_runs  # noqa: F401
 from ._spec import (  # noqa: F401
@@ -83,22 +99,6 @@ from ._spec import (  # noqa: F401
     dataset_spec,
     spec_terrains,
     terrains_digest,
-)
-from ._storage import (  # noqa: F401
-    DATASET_TARGETS,
-    META,
-    PATCH_DTYPE,
-    PATCHES,
-    RECORDING,
-    RUN_COLUMNS,
-    RUNS,
-    SAMPLE_POSE_COLUMNS,
-    SAMPLES,
-    SPEC,
-    TRAJECTORIES,
-    Dataset,
-    dataset_checks,
-    load_dataset,
 )
 
 __all__ = ["DATASET_KINDS", "DATASET_TARGETS", "Dataset", "DatasetSpec", "RunLabels", "RunPlan", "RunRecord",

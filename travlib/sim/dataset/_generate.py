@@ -19,20 +19,11 @@ from ...cache import describe, entry_path, mark_used, write_json
 from ...config import config_hash
 from ...errors import TravlibError
 from ...parallel import result
+from ._loading import META, SPEC, Dataset, load_dataset
 from ._records import RunLabels, RunRecord
 from ._runs import label_run, make_runner, simulate_task
 from ._spec import DatasetSpec, cache_key, spec_terrains, terrains_digest
-from ._storage import (
-    META,
-    SPEC,
-    Dataset,
-    FinalFiles,
-    load_dataset,
-    read_chunks,
-    write_chunk,
-    write_final_files,
-    write_terrains,
-)
+from ._storage import FinalFiles, read_chunks, write_chunk, write_final_files, write_terrains
 
 
 def _check_folder(folder: Path, spec: DatasetSpec) -> dict | None:

@@ -274,7 +274,7 @@ def fit_robot(
                 Path(tmp) / "replay",
                 start_s=start_s,
                 robot=r,
-                physics=dataclasses.asdict(ph),
+                physics=ph,
                 workers=workers,
                 scheduler=scheduler,
                 progress=False,

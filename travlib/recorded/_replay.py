@@ -121,7 +121,7 @@ def replay(
     *,
     start_s: float = 2.0,
     robot="p3at",
-    physics: dict | None = None,
+    physics=None,
     workers: int | None = None,
     scheduler=None,
     progress: bool = True,
@@ -144,8 +144,9 @@ def replay(
         Time of the recorded run [s] (from its first logged pose) at which the replay starts.
     robot : str, Path or RobotSpec
         The robot to simulate (a registered name or a robot file).
-    physics : dict, optional
-        :class:`~travlib.sim.PhysicsConfig` fields to override (a robot file's ``[physics]``).
+    physics : dict or PhysicsConfig, optional
+        :class:`~travlib.sim.PhysicsConfig` fields to override (a robot file's ``[physics]``), or the
+        whole physics.
     workers, scheduler
         As for :func:`~travlib.sim.dataset.generate_dataset`.
     recording, patches : bool
@@ -157,6 +158,7 @@ def replay(
     from dataclasses import replace
 
     from ..sim.dataset import DatasetSpec, generate_dataset, load_dataset
+    from ..sim.physics import PhysicsConfig
     from ..sim.robots import get_robot
     from ..sim.run_config import RunConfig, turn_window_s
 
@@ -175,7 +177,9 @@ def replay(
     mode = modes.pop()
     spec_robot = get_robot(robot)
     run_cfg = RunConfig(robot=spec_robot)
-    if physics:
+    if isinstance(physics, PhysicsConfig):
+        run_cfg = replace(run_cfg, physics=physics)
+    elif physics:
         run_cfg = replace(run_cfg, physics=replace(run_cfg.physics, **physics))
     starts, skipped, rec_poses, files = replay_plan(recs, start_s, run_cfg, runs_per_terrain)
     label = recs[0].meta["name"] if len(recs) == 1 else f"{len(recs)} recorded datasets"

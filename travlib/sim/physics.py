@@ -6,9 +6,9 @@ Plain values only (no pybullet): run configs, dataset specs and robot files hold
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 
-from ..config import from_plain_dict
+from ..config import from_plain_dict, to_dict
 from ..errors import TravlibError, require_positive
 from .robot_spec import WHEEL_SHAPES
 
@@ -142,8 +142,9 @@ class PhysicsConfig:
                    wheel_shape="cylinder", crop=False)
 
     def to_dict(self) -> dict:
-        """Plain dict (JSON/YAML-serialisable)."""
-        return asdict(self)
+        """Plain JSON-able data (:func:`travlib.config.to_dict`, the one serialiser of configs);
+        :meth:`from_dict` reads it back."""
+        return to_dict(self)
 
     @classmethod
     def from_dict(cls, data: dict) -> PhysicsConfig:

@@ -16,6 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..config import to_dict
 from ..errors import TravlibError
 
 __all__ = ["P3AT", "ROBOTS", "WHEEL_SHAPES", "RobotSpec"]
@@ -186,9 +187,11 @@ class RobotSpec:
         return np.concatenate(pts)
 
     def to_dict(self) -> dict:
-        """Plain dict of the fields (the keys of a robot file)."""
-        return {f.name: (list(v) if isinstance(v := getattr(self, f.name), tuple) else v)
-                for f in dataclasses.fields(self)}
+        """Plain dict of the fields, the keys of a robot file (:func:`travlib.config.to_dict` without
+        its type tag)."""
+        out = to_dict(self)
+        out.pop("__type__")
+        return out
 
     @classmethod
     def from_dict(cls, data: dict) -> RobotSpec:

@@ -10,11 +10,11 @@ loading pybullet's world.
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass, field, fields
+from dataclasses import dataclass, field, fields
 
 import pandas as pd
 
-from ..config import from_plain_dict
+from ..config import from_plain_dict, to_dict
 from ..errors import TravlibError, require_positive
 from ..heightmap import PATCH_SIDE_M
 from .physics import PhysicsConfig
@@ -156,8 +156,9 @@ class RunConfig:
         return get_robot(self.robot)
 
     def to_dict(self) -> dict:
-        """Plain dict (JSON/YAML-serialisable), physics nested."""
-        return asdict(self)
+        """Plain JSON-able data, physics and robot nested (:func:`travlib.config.to_dict`, the one
+        serialiser of configs); :meth:`from_dict` reads it back."""
+        return to_dict(self)
 
     @classmethod
     def from_dict(cls, data: dict) -> RunConfig:

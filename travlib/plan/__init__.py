@@ -48,7 +48,6 @@ _EXPORTS = {
     "..metrics": ("wilson_interval",),
 }
 _MODULE_OF = {name: module for module, names in _EXPORTS.items() for name in names}
-_ALIASES = {"load_planning_map": "load_map"}
 
 __all__ = sorted(_MODULE_OF)
 
@@ -57,8 +56,7 @@ def __getattr__(name: str):
     module = _MODULE_OF.get(name)
     if module is None:
         raise AttributeError(f"module 'travlib.plan' has no attribute {name!r}")
-    value = getattr(importlib.import_module(module if module.startswith("..") else f".{module}", __name__),
-                    _ALIASES.get(name, name))
+    value = getattr(importlib.import_module(module if module.startswith("..") else f".{module}", __name__), name)
     globals()[name] = value
     return value
 

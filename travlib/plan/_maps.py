@@ -27,7 +27,7 @@ from ..travmap import TraversabilityMap, read_map
 PlanMap = TraversabilityMap
 
 
-def load_map(path: str | Path) -> TraversabilityMap:
+def load_planning_map(path: str | Path) -> TraversabilityMap:
     """A traversability map file (:func:`travlib.travmap.read_map`)."""
     return read_map(path)
 
@@ -136,4 +136,4 @@ def planning_map(heightmap: str, orientations: int = 32, stride_m: float = 0.1, 
                             turn_prob=tm.turn_prob, cards=json.dumps(tm.cards))
 
     folder = cached("plan_maps", ProxySpec(heightmap, int(orientations), float(stride_m)), build)
-    return load_map(folder / "map.npz"), hm
+    return load_planning_map(folder / "map.npz"), hm

@@ -195,7 +195,8 @@ class RunResult:
     end_reason : str
         One of :data:`END_REASONS`; ``end_detail`` says more.
     excluded : bool
-        ``end_reason`` is a flip, a fall through the terrain or a blow-up: do not label.
+        ``end_reason`` is a physics failure (:data:`EXCLUDED_REASONS`: a fall through the terrain or
+        a blow-up): do not label. A flip or a fall (:data:`FAILURE_REASONS`) is an outcome, labelled.
     start_pose : StartPose
     mode : str
     robot : str

@@ -2,7 +2,8 @@
 the optimiser, the training-time symmetries of a patch and the logits of a patch set.
 
 :class:`~travlib.classify._cnn.CNNModel.fit` calls :func:`train_network` and then calibrates;
-this module knows the network and the split, not the model (it imports no other kind).
+this module knows the network and the split, not the model: ``cfg`` below is a
+:class:`~travlib.classify.CNNConfig` (read by field; the config's module imports this one).
 """
 
 from __future__ import annotations
@@ -11,16 +12,12 @@ import copy
 import sys
 import time
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
 
 import numpy as np
 
 from ..errors import ModelError
 from ..metrics import accuracy, auc
 from ._net import TraversabilityNet
-
-if TYPE_CHECKING:
-    from ._cnn import CNNConfig
 
 __all__ = ["AUGMENTATIONS", "TrainedNetwork", "augment", "net_logits", "new_net", "optimizer",
            "patchset_logits", "train_network"]
@@ -49,7 +46,7 @@ def augment(patches: np.ndarray, kinds: tuple, rng: np.random.Generator) -> np.n
     return out
 
 
-def new_net(config: CNNConfig) -> TraversabilityNet:
+def new_net(config) -> TraversabilityNet:
     """A freshly initialised network (seeded, without touching the global torch RNG)."""
     import torch
 
@@ -63,7 +60,7 @@ def new_net(config: CNNConfig) -> TraversabilityNet:
     return net
 
 
-def optimizer(net, config: CNNConfig):
+def optimizer(net, config):
     import torch
 
     if config.optimizer == "adadelta":
@@ -102,7 +99,7 @@ class TrainedNetwork:
     best_loss: float
 
 
-def _validation_subset(val, cfg: CNNConfig):
+def _validation_subset(val, cfg):
     """The validation patches scored after each epoch: all, or ``val_samples`` of them (seeded)."""
     if cfg.val_samples is None or len(val) <= cfg.val_samples:
         return val
@@ -112,7 +109,7 @@ def _validation_subset(val, cfg: CNNConfig):
     return PatchSet(val.datasets, val.ds_index[keep], val.rows[keep], val.weights[keep])
 
 
-def train_network(cfg: CNNConfig, split, name: str, progress: bool = True, on_epoch=None) -> TrainedNetwork:
+def train_network(cfg, split, name: str, progress: bool = True, on_epoch=None) -> TrainedNetwork:
     """Train a fresh network on ``split`` (:mod:`travlib.classify._cnn`'s docstring: mini-batches,
     weighted cross-entropy, validation after each epoch, early stopping after ``patience`` epochs);
     ``name`` labels the progress bars. ``torch.set_num_threads(cfg.threads)`` while it runs.

@@ -56,7 +56,8 @@ def __getattr__(name: str):
     module = _MODULE_OF.get(name)
     if module is None:
         raise AttributeError(f"module 'travlib.plan' has no attribute {name!r}")
-    value = getattr(importlib.import_module(module if module.startswith("..") else f".{module}", __name__), name)
+    target = module if module.startswith("..") else f".{module}"
+    value = getattr(importlib.import_module(target, __name__), name)
     globals()[name] = value
     return value
 

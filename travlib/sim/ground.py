@@ -21,16 +21,13 @@ import functools
 import hashlib
 import math
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import Protocol
 
 import numpy as np
 
 from ..errors import TravlibError
 from ..heightmap import Heightmap, bilinear
 from .physics import PhysicsConfig
-
-if TYPE_CHECKING:
-    from .world import Simulator
 
 __all__ = ["UNKNOWN_DEPTH_M", "Terrain", "TerrainGrid", "ground_texture_m", "terrain_grid",
            "unknown_fill_height"]
@@ -153,9 +150,15 @@ def terrain_grid(heightmap: Heightmap, box_m: tuple[float, float, float, float] 
                        spacing_m=k * res, fill_height_m=fill)
 
 
+class TerrainSink(Protocol):
+    """Where a :class:`Terrain` puts its heightfields (a :class:`~travlib.sim.world.Simulator`)."""
+
+    def add_terrain(self, grid: TerrainGrid) -> int: ...
+
+
 class Terrain:
-    """A heightmap inside a :class:`Simulator`: one heightfield of the whole map,
-    or (``physics.crop``) tiles created on demand by :meth:`cover`.
+    """A heightmap inside a simulator (:class:`~travlib.sim.world.Simulator`): one heightfield of the
+    whole map, or (``physics.crop``) tiles created on demand by :meth:`cover`.
 
     Attributes
     ----------
@@ -165,7 +168,7 @@ class Terrain:
         Number of heightfield vertices given to pybullet so far.
     """
 
-    def __init__(self, sim: Simulator, heightmap: Heightmap, physics: PhysicsConfig):
+    def __init__(self, sim: TerrainSink, heightmap: Heightmap, physics: PhysicsConfig):
         self.sim = sim
         self.grid = terrain_grid(heightmap, None, physics.heightfield_downsample, physics.ground_roughness_m,
                                  physics.ground_texture_length_m, physics.ground_texture_seed)

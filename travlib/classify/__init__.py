@@ -33,6 +33,10 @@ Plots
 Features
     :func:`hog_features` / :class:`HogConfig`, :func:`geometric_features` /
     :data:`GEOMETRIC_FEATURES`.
+
+Imports: :mod:`travlib.sim` (datasets and their specs, the Bars test's runs), :mod:`travlib.metrics`
+and the modules below the stages (patches, sources, cache, config, profiles, plot, errors); never
+mapping, plan or recorded, which use it.
 """
 
 from ..errors import ModelError

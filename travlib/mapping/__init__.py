@@ -39,6 +39,10 @@ Map file
 The map type and its file are :mod:`travlib.travmap`'s (one type for the mapping stage that
 writes it and the planner that reads it): :meth:`TraversabilityMap.save` writes it,
 :func:`load_traversability_map` reads it.
+
+Imports: :mod:`travlib.classify` (the models it applies), :mod:`travlib.travmap` (the map it
+writes), :mod:`travlib.sim` and :mod:`travlib.terrain` (the cost measurements' datasets and
+terrains), :mod:`travlib.parallel` and the modules below the stages; never plan or recorded.
 """
 
 from ..travmap import TraversabilityMap, cell_poses

@@ -25,6 +25,11 @@ analysis ``_analyse``; path following ``_follow``)
 Plots (:mod:`travlib.plan._plot`)
     :func:`plot_paths`, :func:`plot_tradeoff`, :func:`plot_reachability`,
     :func:`plot_calibration`, :func:`plot_edge_calibration`, :func:`plot_graph_window`.
+
+Imports: :mod:`travlib.travmap` (the maps it reads), :mod:`travlib.mapping` and
+:mod:`travlib.classify` (the book's cached maps), :mod:`travlib.sim` (executing plans),
+:mod:`travlib.metrics`, :mod:`travlib.parallel` and the modules below the stages; nothing in
+travlib imports it.
 """
 
 import importlib

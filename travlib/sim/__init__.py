@@ -20,6 +20,9 @@ Labels and measures (:mod:`travlib.sim.labels`)
 
 Layers, bottom up: robots, urdf < physics < ground < world; robots, physics < run_config < starts,
 labels < run < behaviour, dataset, cli. A module imports only from its own layer or below.
+Outside itself it imports :mod:`travlib.terrain` (the dataset terrains) and the modules below the
+stages (heightmap, patches, io, maps, sources, cache, config, parallel, profiles, errors); never
+classify, mapping, plan or recorded, which use it.
 """
 
 import importlib

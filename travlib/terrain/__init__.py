@@ -54,6 +54,9 @@ Examples
 ((512, 512), 0.01953125)
 >>> len(terrain_set("training")), len(terrain_set("evaluation"))
 (30, 10)
+
+Imports: :mod:`travlib.heightmap`, :mod:`travlib.config` and :mod:`travlib.errors` only (numpy and
+scipy); the simulator, the classifiers and the maps use it.
 """
 
 from . import _families  # noqa: F401  (registers the built-in families)

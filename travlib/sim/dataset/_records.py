@@ -64,13 +64,9 @@ class RunPlan(_ReadsLikeADict):
     source_run: str | None = None
 
 
-#: Fields of a :class:`RunRecord` beyond its plan's (``poses`` is stored apart from the summary).
-_OUTCOME = ("end_reason", "excluded", "sim_time_s", "wall_time_s")
-
-
-@dataclass(frozen=True, eq=False)
-class RunRecord(_ReadsLikeADict):
-    """A finished run: its plan's fields, its end, its times and its poses.
+@dataclass(frozen=True, eq=False, kw_only=True)
+class RunRecord(RunPlan):
+    """A finished run: its plan (the fields of :class:`RunPlan`), its end, its times and its poses.
 
     Attributes
     ----------
@@ -87,20 +83,11 @@ class RunRecord(_ReadsLikeADict):
         (:func:`travlib.sim.labels.turnability_labels`); None for simulated runs.
     """
 
-    run_id: int
-    terrain_index: int
-    terrain: str
-    mode: str
-    x0_m: float
-    y0_m: float
-    yaw0_rad: float
     end_reason: str
     excluded: bool
     sim_time_s: float
     wall_time_s: float
     poses: pd.DataFrame
-    duration_s: float | None = None
-    source_run: str | None = None
     turn_window_s: float | None = None
     label_every_s: float | None = None
 
@@ -119,7 +106,7 @@ class RunRecord(_ReadsLikeADict):
 
     @classmethod
     def from_plan(cls, plan: RunPlan, poses: pd.DataFrame, **outcome) -> RunRecord:
-        """The record of a simulated run of ``plan``; ``outcome`` gives :data:`_OUTCOME`'s fields."""
+        """The record of a simulated run of ``plan``; ``outcome`` gives the fields beyond the plan's."""
         return cls(**{f.name: getattr(plan, f.name) for f in fields(RunPlan)}, poses=poses, **outcome)
 
     def summary(self) -> dict:

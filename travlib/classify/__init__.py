@@ -39,80 +39,47 @@ and the modules below the stages (patches, sources, cache, config, profiles, plo
 mapping, plan or recorded, which use it.
 """
 
-from ..errors import ModelError
-from ..metrics import (
-    accuracy,
-    auc,
-    bootstrap_ci,
-    expected_calibration_error,
-    fit_temperature,
-    fit_temperature_bias,
-    logit,
-    reliability_curve,
-    score,
-    shift_prior,
-    sigmoid,
-)
-from ._bars import bars_cases, bars_test, find_bars
-from ._base import MODEL_KINDS, Model
-from ._calibration import CALIBRATIONS
-from ._classic import (
-    BaselineConfig,
-    BaselineModel,
-    GeometricConfig,
-    GeometricModel,
-    HogForestConfig,
-    HogForestModel,
-)
-from ._cnn import CNNConfig, CNNModel, TurnCNNConfig, TurnCNNModel
-from ._data import SplitConfig, TrainingSplit, make_split, resolve_dataset
-from ._evaluate import (
-    PAPER_TABLE_I,
-    PAPER_TURNABILITY,
-    TABLE_I_DATASETS,
-    calibration_alternatives,
-    calibration_table,
-    check_targets,
-    compare_models,
-    evaluate,
-    evaluation_table,
-    missed_targets,
-    pooled_scores,
-    predict_dataset,
-    table_i,
-)
-from ._features import (
-    GEOMETRIC_FEATURES,
-    GeometryConfig,
-    HogConfig,
-    describe_patches,
-    geometric_features,
-    hog_features,
-)
-from ._files import (
-    SHIPPED_FILES,
-    load_model,
-    make_model,
-    model_class,
-    save_model,
-    shipped_model,
-    shipped_model_path,
-)
-from ._net import TraversabilityNet
-from ._plot import plot_bars_test, plot_patch_gallery, plot_reliability, plot_roc, plot_training_curves
-from ._train import FEATURE_MODEL_SAMPLES, SUITE, train_model, train_suite, training_config
+import importlib
 
-__all__ = ["accuracy", "auc", "bars_cases", "bars_test", "BaselineConfig", "BaselineModel",
-           "bootstrap_ci", "calibration_alternatives", "calibration_table", "CALIBRATIONS",
-           "check_targets", "CNNConfig", "CNNModel", "compare_models", "describe_patches", "evaluate",
-           "evaluation_table", "expected_calibration_error", "FEATURE_MODEL_SAMPLES", "find_bars",
-           "fit_temperature", "fit_temperature_bias", "geometric_features", "GEOMETRIC_FEATURES",
-           "GeometricConfig", "GeometricModel", "GeometryConfig", "hog_features", "HogConfig",
-           "HogForestConfig", "HogForestModel", "load_model", "logit", "make_model", "make_split",
-           "missed_targets", "Model", "model_class", "MODEL_KINDS", "ModelError", "PAPER_TABLE_I",
-           "PAPER_TURNABILITY", "plot_bars_test", "plot_patch_gallery", "plot_reliability", "plot_roc",
-           "plot_training_curves", "pooled_scores", "predict_dataset", "reliability_curve",
-           "resolve_dataset", "save_model", "score", "shift_prior", "SHIPPED_FILES", "shipped_model",
-           "shipped_model_path", "sigmoid", "SplitConfig", "SUITE", "table_i", "TABLE_I_DATASETS",
-           "train_model", "train_suite", "training_config", "TrainingSplit", "TraversabilityNet",
-           "TurnCNNConfig", "TurnCNNModel"]
+# Names are imported on first use (PEP 562): the command line's parser (travlib --help) and
+# the stages that need one name do not load torch and scikit-learn for the others. MODEL_KINDS
+# comes through _files, which imports (and so registers) every kind.
+_EXPORTS = {
+    "..errors": ("ModelError",),
+    "..metrics": ("accuracy", "auc", "bootstrap_ci", "expected_calibration_error", "fit_temperature",
+                  "fit_temperature_bias", "logit", "reliability_curve", "score", "shift_prior", "sigmoid"),
+    "._bars": ("bars_cases", "bars_test", "find_bars"),
+    "._base": ("Model",),
+    "._calibration": ("CALIBRATIONS",),
+    "._classic": ("BaselineConfig", "BaselineModel", "GeometricConfig", "GeometricModel",
+                  "HogForestConfig", "HogForestModel"),
+    "._cnn": ("CNNConfig", "CNNModel", "TurnCNNConfig", "TurnCNNModel"),
+    "._data": ("SplitConfig", "TrainingSplit", "make_split", "resolve_dataset"),
+    "._evaluate": ("PAPER_TABLE_I", "PAPER_TURNABILITY", "TABLE_I_DATASETS", "calibration_alternatives",
+                   "calibration_table", "check_targets", "compare_models", "evaluate", "evaluation_table",
+                   "missed_targets", "pooled_scores", "predict_dataset", "table_i"),
+    "._features": ("GEOMETRIC_FEATURES", "GeometryConfig", "HogConfig", "describe_patches",
+                   "geometric_features", "hog_features"),
+    "._files": ("MODEL_KINDS", "SHIPPED_FILES", "load_model", "make_model", "model_class", "save_model",
+                "shipped_model", "shipped_model_path"),
+    "._net": ("TraversabilityNet",),
+    "._plot": ("plot_bars_test", "plot_patch_gallery", "plot_reliability", "plot_roc",
+               "plot_training_curves"),
+    "._train": ("FEATURE_MODEL_SAMPLES", "SUITE", "train_model", "train_suite", "training_config"),
+}
+_MODULE_OF = {name: module for module, names in _EXPORTS.items() for name in names}
+
+__all__ = sorted(_MODULE_OF)
+
+
+def __getattr__(name: str):
+    module = _MODULE_OF.get(name)
+    if module is None:
+        raise AttributeError(f"module 'travlib.classify' has no attribute {name!r}")
+    value = getattr(importlib.import_module(module, __name__), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(__all__))

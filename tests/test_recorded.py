@@ -12,7 +12,6 @@ import pytest
 import travlib.cli as cli
 from travlib.errors import TravlibError
 from travlib.heightmap import Heightmap
-from travlib.io import read_heightmap
 from travlib.recorded import (
     REPORT_KEYS,
     RecordedRun,
@@ -26,6 +25,7 @@ from travlib.recorded import (
 )
 from travlib.sim import RunConfig, get_robot, simulate_run
 from travlib.sim.dataset import load_dataset
+from travlib.sources import read_heightmap
 
 DATA = Path(__file__).resolve().parent / "data" / "gazebo"
 HALF_M = 513 * 10 / 512 / 2  # half the width of a published 513 px map

@@ -21,7 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import HeightmapError
+from .errors import HeightmapError, require_positive
 from .heightmap import Heightmap
 
 PNG_SUFFIXES = (".png",)
@@ -36,9 +36,7 @@ def _check_positive(value, what: str, unit: str) -> float:
         v = float(value)
     except (TypeError, ValueError):
         raise HeightmapError(f"{what} must be a number, got {value!r}") from None
-    if not np.isfinite(v) or v <= 0:
-        raise HeightmapError(f"{what} must be positive, got {value} {unit}")
-    return v
+    return require_positive(v, what, unit=unit, error=HeightmapError)
 
 
 def read_png_array(path: str | Path) -> tuple[np.ndarray, int, np.ndarray | None]:
@@ -171,44 +169,3 @@ def save_geotiff(heightmap: Heightmap, path: str | Path) -> Path:
                            travlib_meta=json.dumps(heightmap.meta, default=str, sort_keys=True),
                            travlib_frame="x right, y up; row 0 of this file is the top (max y) edge")
     return path
-
-
-def read_heightmap(source: str | Path, resolution_m: float | None = None,
-                   height_range_m: float | None = None) -> Heightmap:
-    """Read a heightmap from a registered map name, a GeoTIFF, a PNG or a ``.npy`` file.
-
-    PNG needs ``resolution_m`` and ``height_range_m``; ``.npy`` needs ``resolution_m``;
-    GeoTIFF and registered names take their scale from the file or the registry
-    (giving a resolution there is an error, to avoid silently rescaling).
-    """
-    from .maps import REAL_MAPS, load_map, registered_map
-
-    text = str(source)
-    if registered_map(text) is not None:
-        if resolution_m is not None or height_range_m is not None:
-            raise HeightmapError(f"{text} is a registered map with a known scale; "
-                                 "do not pass a resolution or height range")
-        return load_map(text)
-    path = Path(text)
-    suffix = path.suffix.lower()
-    if not path.exists():
-        if suffix in PNG_SUFFIXES + TIFF_SUFFIXES + NPY_SUFFIXES:
-            raise HeightmapError(f"cannot read heightmap {path}: no such file")
-        raise HeightmapError(f"no such file or registered map: {text!r} "
-                             f"(registered: {', '.join(REAL_MAPS)})")
-    if path.is_dir():
-        raise HeightmapError(f"cannot read heightmap {path}: it is a directory")
-    if suffix in TIFF_SUFFIXES:
-        if resolution_m is not None or height_range_m is not None:
-            raise HeightmapError(f"{path} is a GeoTIFF: its resolution and heights come from the file")
-        return load_geotiff(path)
-    if suffix in PNG_SUFFIXES:
-        if resolution_m is None or height_range_m is None:
-            raise HeightmapError(f"PNG heightmap {path} needs --resolution M and --height-range M")
-        return load_png(path, resolution_m, height_range_m)
-    if suffix in NPY_SUFFIXES:
-        if resolution_m is None:
-            raise HeightmapError(f".npy heightmap {path} needs --resolution M")
-        return load_npy(path, resolution_m)
-    raise HeightmapError(f"unsupported heightmap format {suffix or '(no suffix)'!r} for {path} "
-                         "(use .tif/.tiff, .png or .npy, or a registered map name)")

@@ -45,7 +45,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..errors import TravlibError
+from ..errors import TravlibError, require_positive
 from ._search import INF, reverse_graph
 
 #: Headings of the planning graph (45 degrees apart).
@@ -76,8 +76,7 @@ class GraphConfig:
     spacing_m: float = 0.18  # [m]
 
     def __post_init__(self) -> None:
-        if not (self.spacing_m > 0 and math.isfinite(self.spacing_m)):
-            raise TravlibError(f"graph spacing must be positive, got {self.spacing_m} m")
+        require_positive(self.spacing_m, "graph spacing", unit="m")
 
 
 def cost_ticks(prob: np.ndarray) -> np.ndarray:
@@ -151,7 +150,7 @@ class PlanningGraph:
         row = np.clip(np.rint(np.arange(ny) * s / dy).astype(np.int64), 0, len(ya) - 1)
         ks = np.arange(HEADINGS) * (k_all // HEADINGS)
         move_p = prob[np.ix_(ks, row, col)].astype(np.float64)              # (8, ny, nx)
-        oriented = getattr(tmap, "turn_prob_oriented", None)
+        oriented = tmap.turn_prob_oriented
         if oriented is not None and np.ndim(oriented) == 3 and len(oriented) % HEADINGS == 0 \
                 and np.shape(oriented)[1:] == turn.shape:
             kt = np.arange(HEADINGS) * (len(oriented) // HEADINGS)
@@ -328,3 +327,10 @@ class PlanningGraph:
 
 
 __all__ = ["COST_TICK", "GraphConfig", "HEADINGS", "INF", "LENGTH_TICK_M", "PlanningGraph", "cost_ticks"]
+
+
+def is_turn(poses) -> np.ndarray:
+    """Whether each edge of a path of poses ``(M, 3)`` (``x_m, y_m, yaw_rad``) is a rotation in place
+    (its two poses at the same position): ``(M - 1,)`` bool."""
+    poses = np.asarray(poses)
+    return np.all(np.isclose(poses[1:, :2], poses[:-1, :2]), axis=1)

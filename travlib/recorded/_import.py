@@ -36,7 +36,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import TravlibError
+from ..errors import TravlibError, require_positive
 from ..heightmap import Heightmap
 from ._paper import LANDING_S, read_paper_gazebo
 from ._table import RecordedRun, Skipped, read_table, resample
@@ -86,10 +86,10 @@ def read_runs(paths, fmt: str, heightmap: Heightmap) -> tuple[list[RecordedRun],
 
 
 def turn_window_for(run: RecordedRun, config) -> float:
-    """The turn window [s] of a recorded turn run: the rule of :func:`travlib.sim.run.turn_window_s`
+    """The turn window [s] of a recorded turn run: the rule of :func:`travlib.sim.run_config.turn_window_s`
     (``turn_window_factor`` times the no-slip time of ``turn_angle_rad``) at the run's own
     commanded yaw rate, or at travlib's robot's when the log does not say it."""
-    from ..sim.run import turn_window_s
+    from ..sim.run_config import turn_window_s
 
     if run.turn_rate_radps:
         return config.turn_window_factor * config.turn_angle_rad / run.turn_rate_radps
@@ -220,12 +220,10 @@ def import_runs(
         settings the dataset carries.
     """
     from ..cache import mark_used
-    from ..io import read_heightmap
-    from ..sim.dataset import DatasetSpec, load_dataset
-    from ..sim.dataset._spec import spec_terrains
-    from ..sim.dataset._storage import META, SPEC, _finish, _write_chunk, _write_terrains
+    from ..sim.dataset import META, DatasetSpec, RunRecord, load_dataset, spec_terrains, write_dataset
     from ..sim.robots import get_robot
-    from ..sim.run import RunConfig
+    from ..sim.run_config import RunConfig
+    from ..sources import read_heightmap
 
     t0 = time.perf_counter()
     base = read_heightmap(heightmap, resolution_m=resolution_m, height_range_m=height_range_m)
@@ -239,8 +237,7 @@ def import_runs(
     if fit_height and height_scale is not None:
         raise TravlibError("give --fit-height or --height-scale, not both")
     if height_scale is not None:
-        if not (height_scale > 0 and math.isfinite(height_scale)):
-            raise TravlibError(f"--height-scale must be positive, got {height_scale}")
+        require_positive(height_scale, "--height-scale")
         height = {"scale": float(height_scale), "source": "given (--height-scale)"}
     else:
         height = _height_report(runs, base, spec_robot, fit_height)
@@ -287,37 +284,16 @@ def import_runs(
     done = {}
     for i, pr in enumerate(prepared):
         p = pr.poses
-        done[i] = {
-            "run_id": i,
-            "terrain_index": 0,
-            "terrain": hm.name,
-            "mode": pr.run.mode,
-            "x0_m": float(p["x_m"].iloc[0]),
-            "y0_m": float(p["y_m"].iloc[0]),
-            "yaw0_rad": float(p["yaw_rad"].iloc[0]),
-            "end_reason": pr.end_reason,
-            "excluded": False,
-            "sim_time_s": float(p["t_s"].iloc[-1]),
-            "wall_time_s": 0.0,
-            "source_run": pr.run.run,
-            "poses": p.reset_index(drop=True),
-        }
-        if pr.turn_window_s is not None:
-            done[i].update(turn_window_s=pr.turn_window_s, label_every_s=pr.turn_window_s)
-    from ..sim.dataset._runs import label_run
-
+        done[i] = RunRecord(
+            run_id=i, terrain_index=0, terrain=hm.name, mode=pr.run.mode,
+            x0_m=float(p["x_m"].iloc[0]), y0_m=float(p["y_m"].iloc[0]), yaw0_rad=float(p["yaw_rad"].iloc[0]),
+            end_reason=pr.end_reason, excluded=False, sim_time_s=float(p["t_s"].iloc[-1]), wall_time_s=0.0,
+            source_run=pr.run.run, poses=p.reset_index(drop=True),
+            turn_window_s=pr.turn_window_s, label_every_s=pr.turn_window_s)
     work = folder.parent / f".{folder.name}.importing-{os.getpid()}"
     shutil.rmtree(work, ignore_errors=True)
     work.mkdir(parents=True)
     try:
-        from ..cache import describe, write_json
-
-        write_json(work / SPEC, describe(spec, kind="dataset-spec"))
-        _write_terrains(work, terrains)
-        labels = {i: label_run(r, hm, spec) for i, r in done.items()}
-        chunk = 64
-        for a in range(0, len(done), chunk):
-            _write_chunk(work, [done[i] for i in range(a, min(a + chunk, len(done)))], spec)
         extra = {
             "recorded": {
                 "format": fmt,
@@ -331,18 +307,8 @@ def import_runs(
                 "skipped": [{"run": s.run, "source": s.source, "reason": s.reason} for s in skipped],
             }
         }
-        _finish(
-            spec,
-            work,
-            terrains,
-            {hm.name: hm},
-            done,
-            labels,
-            len(done),
-            recording,
-            time.perf_counter() - t0,
-            extra_meta=extra,
-        )
+        write_dataset(spec, work, [done[i] for i in sorted(done)], recording=recording, extra_meta=extra,
+                      wall_s=time.perf_counter() - t0)
         if folder.exists():
             folder.rmdir()
         folder.parent.mkdir(parents=True, exist_ok=True)

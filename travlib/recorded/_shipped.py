@@ -50,8 +50,8 @@ def paper_height_scales(robot="p3at") -> dict[str, dict]:
     base heights of its turn runs (``fit``: the :class:`~travlib.recorded.HeightFit` figures), or the
     ``.world`` file's height (1.0) where the runs log none."""
     from ..cache import entry_path, write_json
-    from ..io import read_heightmap
     from ..sim.robots import get_robot
+    from ..sources import read_heightmap
     from ._height import fit_height_scale
     from ._import import read_runs
 
@@ -138,7 +138,8 @@ def cached_replay(
     from ..cache import entry_path, mark_used
     from ..sim.dataset import FORMAT_VERSION, load_dataset
     from ..sim.robots import get_robot
-    from ._replay import REPORT_FILE, replay
+    from ._compare import REPORT_FILE
+    from ._replay import replay
 
     spec = get_robot(robot)
     key = {

@@ -24,7 +24,7 @@ from __future__ import annotations
 import argparse
 
 from ..errors import TravlibError
-from ..sim.run import robot_from_arg
+from ..sim.run_config import robot_from_arg
 
 
 def _cmd_import(args: argparse.Namespace) -> int:
@@ -153,7 +153,7 @@ def _cmd_fit(args: argparse.Namespace) -> int:
 
 def register(subparsers) -> None:
     """Add ``import-runs``, ``replay`` and ``fit-robot``."""
-    from ..cli import add_heightmap_source_args
+    from ..cli_args import add_heightmap_source_args
 
     p = subparsers.add_parser(
         "import-runs",

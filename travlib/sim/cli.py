@@ -93,7 +93,7 @@ def spec_from_args(args: argparse.Namespace):
     if args.stuck_exit:
         run_changes["stuck_exit"] = True
     if getattr(args, "robot", None) is not None:
-        from .run import robot_from_arg
+        from .run_config import robot_from_arg
 
         robot, physics = robot_from_arg(args.robot)
         changes["robot"] = robot
@@ -136,7 +136,7 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
 
 def register(subparsers) -> None:
     """Add the ``simulate`` command."""
-    from ..cli import add_heightmap_source_args
+    from ..cli_args import add_heightmap_source_args
 
     p = subparsers.add_parser(
         "simulate", help="simulate the robot, label the runs and write a dataset",

@@ -13,13 +13,19 @@ from pathlib import Path
 
 import numpy as np
 
-from ...errors import TravlibError
+from ...errors import TravlibError, require_positive
 from ...heightmap import Heightmap
 from ...patches import PatchConfig
 from ..labels import LabelConfig
 from ..robots import RobotSpec, get_robot
-from ..run import MODES as RUN_MODES
-from ..run import RunConfig
+from ..run_config import MODES as RUN_MODES
+from ..run_config import RunConfig
+
+#: Version of the folder layout and of the labelling rules: :func:`load_dataset` refuses another
+#: one and the cache key (:func:`~travlib.sim.dataset.cache_key`) holds it, so raise it with any change
+#: to the files or to how runs are labelled. 3: flips and falls labelled, stop sites, balanced targets.
+#: 4: planned starts (replays), imported recorded runs, ``source_run`` in runs.parquet.
+FORMAT_VERSION = 4
 
 #: Terrain set names (procedural) and real-map groups a spec's ``source`` may name.
 TERRAIN_SETS = ("training", "evaluation")
@@ -154,8 +160,8 @@ class DatasetSpec:
             raise TravlibError("give exactly one of n_runs and target_samples")
         for f in ("n_runs", "target_samples", "max_runs", "n_terrains"):
             v = getattr(self, f)
-            if v is not None and (int(v) != v or v < 1):
-                raise TravlibError(f"DatasetSpec.{f} must be a positive integer, got {v}")
+            if v is not None:
+                require_positive(v, f"DatasetSpec.{f}", integer=True)
         if self.mode not in MODES:
             raise TravlibError(f"unknown dataset mode {self.mode!r}; choose {' or '.join(MODES)}")
         if isinstance(self.source, list):
@@ -164,8 +170,7 @@ class DatasetSpec:
         object.__setattr__(self, "robot", robot.name)
         if self.run.robot is not robot:
             object.__setattr__(self, "run", replace(self.run, robot=robot))
-        if not (self.height_scale > 0 and np.isfinite(self.height_scale)):
-            raise TravlibError(f"DatasetSpec.height_scale must be positive, got {self.height_scale}")
+        require_positive(self.height_scale, "DatasetSpec.height_scale")
 
     @property
     def robot_spec(self) -> RobotSpec:
@@ -255,7 +260,7 @@ def _spec_terrains(spec: DatasetSpec, file_stamps: tuple) -> tuple[Heightmap, ..
             configs = terrain_set(src, seed=spec.terrain_seed)
             terrains.extend(generate_terrain(c) for c in configs[:spec.n_terrains])
         else:
-            from ...io import read_heightmap
+            from ...sources import read_heightmap
 
             terrains.append(read_heightmap(src, resolution_m=spec.resolution_m,
                                            height_range_m=spec.height_range_m))
@@ -288,6 +293,4 @@ def cache_key(spec: DatasetSpec) -> dict:
     new entry, never a stale dataset. The format (:data:`~travlib.sim.dataset.FORMAT_VERSION`)
     is raised whenever the files or the labelling rules change.
     """
-    from ._storage import FORMAT_VERSION
-
     return {"spec": spec, "terrains_sha256": terrains_digest(spec_terrains(spec)), "format": FORMAT_VERSION}

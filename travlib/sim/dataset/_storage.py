@@ -1,9 +1,8 @@
-"""The dataset folder's files: chunk files of finished runs, the final files, and loading.
+"""Writing a dataset folder: chunk files of finished runs and the final files.
 
-Owns the folder layout (file names, :data:`FORMAT_VERSION`, float16 patches), the atomic
-Parquet writes with the spec in their schema metadata, reading back the chunk files of a
-resumed generation, assembling the final files from runs ``0 .. K-1`` (``meta.json`` last),
-and :class:`Dataset` / :func:`load_dataset`, which refuse a folder that does not match.
+Owns the atomic Parquet writes with the spec in their schema metadata, reading back the chunk
+files of a resumed generation and assembling the final files from runs ``0 .. K-1``
+(``meta.json`` last). The layout and the reading side are :mod:`travlib.sim.dataset._loading`.
 """
 
 from __future__ import annotations
@@ -19,29 +18,24 @@ from ...config import config_hash, to_dict
 from ...errors import TravlibError
 from ...heightmap import Heightmap
 from ...patches import extract_patches
-from ..run import FAILURE_REASONS, turn_window_s
-from ._spec import DatasetSpec, terrains_digest
-
-#: Version of the folder layout and of the labelling rules: :func:`load_dataset` refuses another
-#: one and the cache key (:func:`~travlib.sim.dataset.cache_key`) holds it, so raise it with any change
-#: to the files or to how runs are labelled. 3: flips and falls labelled, stop sites, balanced targets.
-#: 4: planned starts (replays), imported recorded runs, ``source_run`` in runs.parquet.
-FORMAT_VERSION = 4
-
-#: The files of a dataset folder (layout in :mod:`travlib.sim.dataset`) and the patches' dtype.
-TRAJECTORIES = "trajectories.parquet"
-RUNS = "runs.parquet"
-SAMPLES = "samples.parquet"
-PATCHES = "patches.npy"
-RECORDING = "recording.rrd"
-SPEC = "spec.json"
-META = "meta.json"
-PATCH_DTYPE = np.float16
-
+from ..run_config import FAILURE_REASONS, turn_window_s
+from ._loading import (
+    META,
+    PATCH_DTYPE,
+    PATCHES,
+    RECORDING,
+    RUN_COLUMNS,
+    RUNS,
+    SAMPLE_POSE_COLUMNS,
+    SAMPLES,
+    TRAJECTORIES,
+    Dataset,
+    load_dataset,
+)
+from ._records import RunLabels, RunRecord
+from ._spec import FORMAT_VERSION, DatasetSpec, terrains_digest
 
 # ============================================================== chunk files
-#: Run columns in front of the pose columns in chunk files and ``trajectories.parquet``.
-RUN_COLUMNS = ("run_id", "terrain", "seed", "robot", "mode", "end_reason", "excluded")
 
 
 def _file_meta(spec: DatasetSpec) -> dict[str, str]:
@@ -62,40 +56,40 @@ def _write_parquet(path: Path, table, meta: dict[str, str]) -> None:
         pq.write_table(table, fh, compression="zstd")
 
 
-def _run_frame(r: dict, spec: DatasetSpec):
+def _run_frame(r: RunRecord, spec: DatasetSpec):
     """Poses of one run as an Arrow table, with the run's columns in front."""
     import pyarrow as pa
 
-    poses = r["poses"]
+    poses = r.poses
     n = len(poses)
-    cols = {"run_id": pa.array(np.full(n, r["run_id"], dtype=np.int64)),
-            "terrain": pa.array([r["terrain"]] * n, type=pa.string()),
+    cols = {"run_id": pa.array(np.full(n, r.run_id, dtype=np.int64)),
+            "terrain": pa.array([r.terrain] * n, type=pa.string()),
             "seed": pa.array(np.full(n, spec.seed, dtype=np.int64)),
             "robot": pa.array([spec.robot] * n, type=pa.string()),
-            "mode": pa.array([r["mode"]] * n, type=pa.string()),
-            "end_reason": pa.array([r["end_reason"]] * n, type=pa.string()),
-            "excluded": pa.array(np.full(n, r["excluded"], dtype=bool))}
+            "mode": pa.array([r.mode] * n, type=pa.string()),
+            "end_reason": pa.array([r.end_reason] * n, type=pa.string()),
+            "excluded": pa.array(np.full(n, r.excluded, dtype=bool))}
     for c in poses.columns:
         cols[str(c)] = pa.array(np.asarray(poses[c], dtype=np.float64))
     return pa.table(cols)
 
 
-def _write_chunk(folder: Path, results: list[dict], spec: DatasetSpec) -> Path:
+def write_chunk(folder: Path, results: list[RunRecord], spec: DatasetSpec) -> Path:
     """``runs/runs-AAAAAA-BBBBBB.parquet``: the poses of one task's runs and their summaries."""
     import pyarrow as pa
 
-    summaries = [{k: v for k, v in r.items() if k != "poses"} for r in results]
-    path = folder / "runs" / f"runs-{results[0]['run_id']:06d}-{results[-1]['run_id']:06d}.parquet"
+    summaries = [r.summary() for r in results]
+    path = folder / "runs" / f"runs-{results[0].run_id:06d}-{results[-1].run_id:06d}.parquet"
     _write_parquet(path, pa.concat_tables([_run_frame(r, spec) for r in results]),
                    {**_file_meta(spec), "travlib.runs": json.dumps(summaries, sort_keys=True)})
     return path
 
 
-def _read_chunks(folder: Path, spec: DatasetSpec) -> dict[int, dict]:
+def read_chunks(folder: Path, spec: DatasetSpec) -> dict[int, RunRecord]:
     """Runs already simulated in ``folder/runs`` (the first copy of a run wins)."""
     import pyarrow.parquet as pq
 
-    done: dict[int, dict] = {}
+    done: dict[int, RunRecord] = {}
     runs_dir = folder / "runs"
     if not runs_dir.is_dir():
         return done
@@ -112,12 +106,14 @@ def _read_chunks(folder: Path, spec: DatasetSpec) -> dict[int, dict]:
             rid = int(s["run_id"])
             if rid not in done:
                 rows = df[df["run_id"] == rid]
-                done[rid] = {**s, "poses": rows.drop(columns=list(RUN_COLUMNS)).reset_index(drop=True)}
+                poses = rows.drop(columns=list(RUN_COLUMNS)).reset_index(drop=True)
+                done[rid] = RunRecord.from_summary(s, poses)
     return done
 
 
 # ================================================================ final files
-def _write_terrains(folder: Path, terrains: list[Heightmap]) -> None:
+def write_terrains(folder: Path, terrains: list[Heightmap]) -> None:
+    """``terrains/<name>.tif`` of each terrain not written yet (what workers and resumed runs read)."""
     from ...io import save_geotiff
 
     for hm in terrains:
@@ -126,21 +122,20 @@ def _write_terrains(folder: Path, terrains: list[Heightmap]) -> None:
             save_geotiff(hm, path)
 
 
-SAMPLE_POSE_COLUMNS = ("t_s", "x_m", "y_m", "z_m", "roll_rad", "pitch_rad", "yaw_rad")
 
 
-def _run_row(i: int, r: dict, lb: dict) -> dict:
-    keep = lb["keep"]
-    return {"run_id": i, "terrain": r["terrain"], "mode": r["mode"], "x0_m": r["x0_m"], "y0_m": r["y0_m"],
-            "yaw0_rad": r["yaw0_rad"], "end_reason": r["end_reason"], "excluded": r["excluded"],
-            "sim_time_s": r["sim_time_s"], "n_poses": len(r["poses"]),
-            "n_labelled": int(lb["labelled"].sum()),
-            "n_invalid_patch": int((lb["labelled"] & ~lb["valid"]).sum()), "n_samples": int(keep.sum()),
-            "n_positive": int((keep & lb["label"]).sum()), "n_stop_sites": int(lb["site"].max() + 1),
-            "source_run": str(r.get("source_run", ""))}
+def _run_row(i: int, r: RunRecord, lb: RunLabels) -> dict:
+    keep = lb.keep
+    return {"run_id": i, "terrain": r.terrain, "mode": r.mode, "x0_m": r.x0_m, "y0_m": r.y0_m,
+            "yaw0_rad": r.yaw0_rad, "end_reason": r.end_reason, "excluded": r.excluded,
+            "sim_time_s": r.sim_time_s, "n_poses": len(r.poses),
+            "n_labelled": int(lb.labelled.sum()),
+            "n_invalid_patch": int((lb.labelled & ~lb.valid).sum()), "n_samples": int(keep.sum()),
+            "n_positive": lb.positives, "n_stop_sites": int(lb.site.max() + 1),
+            "source_run": str(r.source_run or "")}
 
 
-def _samples_table(spec: DatasetSpec, rids, done: dict, labels: dict):
+def _samples_table(spec: DatasetSpec, rids, done: dict[int, RunRecord], labels: dict[int, RunLabels]):
     """One row per kept pose of runs ``rids``, in run then time order (the patch order)."""
     import pyarrow as pa
 
@@ -151,19 +146,19 @@ def _samples_table(spec: DatasetSpec, rids, done: dict, labels: dict):
     sites = 0                                   # stop sites of the runs before: run-local ids -> dataset ids
     for i in rids:
         r, lb = done[i], labels[i]
-        idx = np.nonzero(lb["keep"])[0]
-        local = lb["site"][idx]
+        idx = np.nonzero(lb.keep)[0]
+        local = lb.site[idx]
         cols["stop_site"].append(np.where(local >= 0, local + sites, -1))
         sites += int(local.max() + 1) if len(local) else 0
         cols["run_id"].append(np.full(len(idx), i, dtype=np.int64))
-        cols["terrain"].extend([r["terrain"]] * len(idx))
-        cols["mode"].extend([r["mode"]] * len(idx))
+        cols["terrain"].extend([r.terrain] * len(idx))
+        cols["mode"].extend([r.mode] * len(idx))
         cols["pose_index"].append(idx.astype(np.int32))
         for c in SAMPLE_POSE_COLUMNS:
-            cols[c].append(r["poses"][c].to_numpy(dtype=np.float64)[idx])
-        cols["label"].append(lb["label"][idx])
-        cols[kind].append(lb["label"][idx])
-        cols[value_col].append(lb["value"][idx].astype(np.float64))
+            cols[c].append(r.poses[c].to_numpy(dtype=np.float64)[idx])
+        cols["label"].append(lb.label[idx])
+        cols[kind].append(lb.label[idx])
+        cols[value_col].append(lb.value[idx].astype(np.float64))
     types = {"run_id": pa.int64(), "terrain": pa.string(), "mode": pa.string(), "pose_index": pa.int32(),
              "label": pa.bool_(), kind: pa.bool_(), "stop_site": pa.int64()}
     arrays = {}
@@ -188,7 +183,7 @@ def _write_patches(path: Path, samples, spec: DatasetSpec, terrain_of_run) -> No
         del mm
 
 
-def _counts(run_rows: list[dict], done: dict, n_samples: int, n_poses: int) -> dict:
+def _counts(run_rows: list[dict], done: dict[int, RunRecord], n_samples: int, n_poses: int) -> dict:
     reasons: dict[str, int] = {}
     excluded: dict[str, int] = {}
     for row in run_rows:
@@ -208,20 +203,41 @@ def _counts(run_rows: list[dict], done: dict, n_samples: int, n_poses: int) -> d
             "unlabelled_poses": int(sum(row["n_poses"] - row["n_labelled"] for row in kept)),
             "invalid_patches": int(sum(row["n_invalid_patch"] for row in run_rows)),
             "simulated_seconds": float(sum(row["sim_time_s"] for row in run_rows)),
-            "run_wall_seconds": float(sum(done[row["run_id"]]["wall_time_s"] for row in run_rows)),
+            "run_wall_seconds": float(sum(done[row["run_id"]].wall_time_s for row in run_rows)),
             "simulated_runs_total": len(done)}
 
 
-def _finish(spec, folder, terrains, by_name, done, labels, k, recording, wall_s, extra_meta=None,
-            reference=None, patches: bool = True) -> Dataset:
-    """Assemble the final files from runs ``0 .. k-1``, then write ``meta.json`` (last).
+@dataclass(frozen=True, eq=False)
+class FinalFiles:
+    """What the final files hold besides the runs (:func:`write_final_files`).
 
-    ``extra_meta`` is merged into ``meta.json``; ``reference`` (poses of other runs with the
-    same run ids, e.g. the recorded runs a replay follows) is drawn in the recording too; without
-    ``patches`` no ``patches.npy`` is written (a replay judged on trajectories only).
+    Attributes
+    ----------
+    recording : bool
+        Write ``recording.rrd``.
+    extra_meta : dict, optional
+        More keys for ``meta.json`` (a replay's or an import's provenance).
+    reference : pandas.DataFrame, optional
+        Poses of other runs with the same run ids (the recorded runs a replay follows), drawn in
+        the recording too.
+    patches : bool
+        Write ``patches.npy`` (a replay judged on its trajectories alone needs none).
     """
+
+    recording: bool = True
+    extra_meta: dict | None = None
+    reference: object = None
+    patches: bool = True
+
+
+def write_final_files(folder: Path, spec: DatasetSpec, terrains: list[Heightmap], done: dict[int, RunRecord],
+                      labels: dict[int, RunLabels], k: int, wall_s: float,
+                      files: FinalFiles = FinalFiles()) -> Dataset:
+    """Assemble the final files from runs ``0 .. k-1``, then write ``meta.json`` (last)."""
     import pyarrow as pa
 
+    by_name = {hm.name: hm for hm in terrains}
+    recording, extra_meta, patches = files.recording, files.extra_meta, files.patches
     rids = list(range(k))
     file_meta = _file_meta(spec)
     traj = pa.concat_tables([_run_frame(done[i], spec) for i in rids])
@@ -231,16 +247,16 @@ def _finish(spec, folder, terrains, by_name, done, labels, k, recording, wall_s,
     samples = _samples_table(spec, rids, done, labels)
     _write_parquet(folder / SAMPLES, samples, file_meta)
     if patches:
-        _write_patches(folder / PATCHES, samples, spec, lambda i: by_name[done[i]["terrain"]])
+        _write_patches(folder / PATCHES, samples, spec, lambda i: by_name[done[i].terrain])
     if recording:
         from ..rerun_log import log_batch
 
         rb = spec.robot_spec
-        pose_class = np.concatenate([np.where(labels[i]["keep"], labels[i]["label"].astype(np.int8), -1)
+        pose_class = np.concatenate([np.where(labels[i].keep, labels[i].label.astype(np.int8), -1)
                                      for i in rids])
         log_batch(folder / RECORDING, terrains, traj.to_pandas(), pose_class,
                   robot_size_m=(rb.length_m, rb.width_m, rb.height_m), recording_id=config_hash(spec),
-                  name=f"travlib dataset {spec.name}", reference=reference)
+                  name=f"travlib dataset {spec.name}", reference=files.reference)
     terrain_info = [{"name": hm.name, "file": f"terrains/{hm.name}.tif", "resolution_m": hm.resolution_m,
                      "shape_px": list(hm.shape), "family": hm.meta.get("family")} for hm in terrains]
     meta = describe(spec, kind="dataset", format=FORMAT_VERSION, name=spec.name, label_kind=spec.label_kind,
@@ -258,184 +274,3 @@ def _finish(spec, folder, terrains, by_name, done, labels, k, recording, wall_s,
                     **(extra_meta or {}))
     write_json(folder / META, meta)
     return load_dataset(folder, spec)
-
-
-# ==================================================================== loading
-@dataclass(frozen=True, eq=False)
-class Dataset:
-    """A generated dataset, loaded from its folder.
-
-    Attributes
-    ----------
-    folder : Path
-        Where it lives.
-    meta : dict
-        ``meta.json``: the spec (``meta["config"]``), counts, robot, patch size, T, d, version.
-    samples : pandas.DataFrame
-        One row per sample (``run_id, terrain, t_s, x_m, y_m, yaw_rad, label, ...``), in patch order.
-    patches : numpy.ndarray or None
-        ``(N, size_px, size_px)`` float16 read-only memmap, frame of :mod:`travlib.patches`
-        (``None`` for a dataset written without patches).
-    """
-
-    folder: Path
-    meta: dict
-    samples: object
-    patches: np.ndarray
-
-    @property
-    def labels(self) -> np.ndarray:
-        """Boolean labels (traversable or turnable), one per sample."""
-        return self.samples["label"].to_numpy(dtype=bool)
-
-    def balanced_indices(self, seed: int | np.random.Generator | None = None) -> np.ndarray:
-        """Sample indices of the class-balanced view: every sample of the minority class and as
-        many of the majority class, drawn without replacement; sorted (patch order).
-
-        ``seed`` (default: the dataset's own seed) fixes which majority samples are kept: the same
-        seed gives the same view. A dataset with a single class gives an empty view.
-        """
-        rng = np.random.default_rng(self.meta.get("seed") if seed is None else seed)
-        labels = self.labels
-        pos, neg = np.flatnonzero(labels), np.flatnonzero(~labels)
-        small, large = (pos, neg) if len(pos) <= len(neg) else (neg, pos)
-        keep = rng.choice(large, size=len(small), replace=False) if len(small) else large[:0]
-        return np.sort(np.concatenate([small, keep]))
-
-    def indices(self, balanced: bool = False, seed: int | np.random.Generator | None = None) -> np.ndarray:
-        """Indices of the natural view (every sample) or, with ``balanced``, of :meth:`balanced_indices`."""
-        return self.balanced_indices(seed) if balanced else np.arange(len(self))
-
-    @property
-    def spec_hash(self) -> str:
-        return self.meta["config_hash"]
-
-    def __len__(self) -> int:
-        return len(self.samples)
-
-    def trajectories(self):
-        """All poses of the dataset's runs (pandas DataFrame)."""
-        import pandas as pd
-
-        return pd.read_parquet(self.folder / TRAJECTORIES)
-
-    def runs(self):
-        """One row per run: terrain, start pose, end reason, counts (pandas DataFrame)."""
-        import pandas as pd
-
-        return pd.read_parquet(self.folder / RUNS)
-
-    def terrains(self) -> dict[str, Heightmap]:
-        """The terrains the dataset was made on, by name (read from its GeoTIFF copies)."""
-        from ...io import load_geotiff
-
-        return {t["name"]: load_geotiff(self.folder / t["file"]) for t in self.meta["terrains"]}
-
-    def stop_site_table(self):
-        """One row per stop site: ``stop_site, run_id, terrain``, the mean position ``x_m, y_m`` of its
-        samples, their count ``samples`` and the time ``seconds`` the robot spent there (pandas
-        DataFrame, in site order)."""
-        import pandas as pd
-
-        neg = self.samples[self.samples["stop_site"] >= 0]
-        if neg.empty:
-            columns = ["stop_site", "run_id", "terrain", "x_m", "y_m", "samples", "seconds"]
-            return pd.DataFrame(columns=columns)
-        rate = float(self.meta["config"]["run"]["sample_rate_hz"])
-        out = neg.groupby("stop_site").agg(run_id=("run_id", "first"), terrain=("terrain", "first"),
-                                          x_m=("x_m", "mean"), y_m=("y_m", "mean"), samples=("x_m", "size"))
-        return out.assign(seconds=out["samples"] / rate).reset_index()
-
-    def summary(self) -> dict:
-        """One row of figures for tables: label kind, runs, flips and falls, excluded runs (physics
-        failures), samples (natural and balanced view), positive fraction, distinct stop sites,
-        simulated time [min] and simulated seconds per second of run time (per core)."""
-        c = self.meta["counts"]
-        frac = c["positive_fraction"]
-        fails = c["failures_by_reason"]
-        return {"label": self.meta["label_kind"], "runs": c["runs"], "flipped": fails.get("flipped", 0),
-                "fell": fails.get("fell", 0), "excluded runs": c["excluded_runs"],
-                "samples": c["samples"], "balanced samples": c["balanced_samples"],
-                "positive fraction": None if frac is None else round(frac, 3), "stop sites": c["stop_sites"],
-                "simulated time [min]": round(c["simulated_seconds"] / 60, 1),
-                "x real time per core": round(c["simulated_seconds"] / max(c["run_wall_seconds"], 1e-9), 1)}
-
-    def __repr__(self) -> str:
-        c = self.meta["counts"]
-        return (f"Dataset({self.meta['name']!r}, {c['samples']} samples from {c['runs']} runs, "
-                f"{self.meta['label_kind']} {c['positive_fraction'] or 0:.0%}, folder={str(self.folder)!r})")
-
-
-def load_dataset(folder, spec: DatasetSpec | None = None) -> Dataset:
-    """Load a dataset folder written by :func:`generate_dataset`.
-
-    Raises
-    ------
-    TravlibError
-        If the folder is not a complete dataset (interrupted: run the generation again to
-        resume), has another format version, was made from another ``spec`` than the one
-        given, or its files disagree with each other.
-    """
-    import pandas as pd
-
-    folder = Path(folder).expanduser()
-    if not (folder / META).exists():
-        if (folder / SPEC).exists():
-            raise TravlibError(f"{folder} is an incomplete dataset (its generation was interrupted); "
-                               "run the same generation again to resume it")
-        raise TravlibError(f"{folder} is not a travlib dataset (no {META})")
-    meta = json.loads((folder / META).read_text())
-    if meta.get("kind") != "dataset" or meta.get("format") != FORMAT_VERSION:
-        raise TravlibError(f"{folder} is not a travlib dataset of format {FORMAT_VERSION} "
-                           f"(kind {meta.get('kind')!r}, format {meta.get('format')!r})")
-    if spec is not None and meta.get("config_hash") != config_hash(spec):
-        raise TravlibError(f"{folder} holds dataset {meta.get('name')!r} made from spec "
-                           f"{meta.get('config_hash')}, "
-                           f"not the requested {config_hash(spec)}")
-    for f in meta["files"]:
-        if not (folder / f).exists():
-            raise TravlibError(f"{folder} is missing {f}; delete the folder and generate it again")
-    samples = pd.read_parquet(folder / SAMPLES)
-    if PATCHES not in meta["files"]:
-        return Dataset(folder=folder, meta=meta, samples=samples, patches=None)
-    patches = np.load(folder / PATCHES, mmap_mode="r")
-    m = meta["patch"]["size_px"]
-    if patches.shape != (len(samples), m, m) or len(samples) != meta["counts"]["samples"]:
-        raise TravlibError(f"{folder}: {PATCHES} has shape {patches.shape} but {SAMPLES} has {len(samples)} "
-                           f"rows of {m} x {m} px patches; the folder is corrupt, generate it again")
-    return Dataset(folder=folder, meta=meta, samples=samples, patches=patches)
-
-
-#: What the default profile's datasets are built to reach (``(low, high)``, None: no bound).
-DATASET_TARGETS = {"non_traversable_fraction": (0.35, 0.65), "training_stop_sites": (1000, None),
-                   "evaluation_stop_sites": (300, None), "excluded_run_fraction": (None, 0.01),
-                   "turnable_fraction": (0.3, 0.8)}
-
-
-def dataset_checks(datasets: dict[str, Dataset]):
-    """The :data:`DATASET_TARGETS` of the datasets given (by name, as :func:`dataset_spec` names
-    them): one row per check with the measured value, the target and whether it holds."""
-    import pandas as pd
-
-    rows = []
-
-    def check(what: str, value, target) -> None:
-        lo, hi = target
-        holds = value is not None and (lo is None or value >= lo) and (hi is None or value <= hi)
-        rows.append({"check": what, "measured": None if value is None else round(float(value), 4),
-                     "target": f"{'' if lo is None else lo} .. {'' if hi is None else hi}", "holds": holds})
-
-    for name, ds in datasets.items():
-        c = ds.meta["counts"]
-        if name in ("training", "evaluation"):
-            check(f"{name}: non-traversable fraction", c["negative_fraction"],
-                  DATASET_TARGETS["non_traversable_fraction"])
-            check(f"{name}: stop sites", c["stop_sites"], DATASET_TARGETS[f"{name}_stop_sites"])
-        if name in ("training_turn", "evaluation_turn"):
-            check(f"{name}: turnable fraction", c["positive_fraction"], DATASET_TARGETS["turnable_fraction"])
-        check(f"{name}: physics failures per run", c["excluded_runs"] / max(c["runs"], 1),
-              DATASET_TARGETS["excluded_run_fraction"])
-        target = ds.meta["config"].get("target_samples")
-        if target:
-            check(f"{name}: balanced samples", c["balanced_samples"], (target, None))
-    return pd.DataFrame(rows).set_index("check")

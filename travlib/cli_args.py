@@ -1,4 +1,5 @@
-"""Command-line arguments that several commands share (the heightmap source and its scale).
+"""Command-line arguments that several commands share: the heightmap source and its scale, the
+robot, and where simulations run.
 
 The top-level command line (:mod:`travlib.cli`) and the stage command lines
 (``travlib.sim.cli``, ``travlib.mapping.cli``, ``travlib.recorded.cli``) import these; nothing
@@ -23,3 +24,18 @@ def heightmap_from_args(source: str, args: argparse.Namespace):
     from .sources import read_heightmap
 
     return read_heightmap(source, resolution_m=args.resolution, height_range_m=args.height_range)
+
+
+def add_robot_arg(parser: argparse.ArgumentParser, help_text: str | None = None) -> None:
+    """``--robot NAME|FILE``: a registered robot or a robot file (:mod:`travlib.sim.robot_files`)."""
+    parser.add_argument("--robot", metavar="NAME|FILE", default=None,
+                        help=help_text or "the robot: a registered name (default p3at) or a robot file "
+                                          "(.toml/.yaml)")
+
+
+def add_worker_args(parser: argparse.ArgumentParser) -> None:
+    """``--workers W --scheduler ADDRESS``: local worker processes, or a Dask distributed scheduler."""
+    parser.add_argument("--workers", type=int, metavar="W", default=None,
+                        help="local worker processes (default: the profile's)")
+    parser.add_argument("--scheduler", metavar="ADDRESS", default=None,
+                        help="run on a Dask distributed scheduler at ADDRESS instead of local processes")

@@ -39,7 +39,7 @@ and the modules below the stages (patches, sources, cache, config, profiles, plo
 mapping, plan or recorded, which use it.
 """
 
-import importlib
+from .._lazy import lazy_face
 
 # Names are imported on first use (PEP 562): the command line's parser (travlib --help) and
 # the stages that need one name do not load torch and scikit-learn for the others. MODEL_KINDS
@@ -67,19 +67,4 @@ _EXPORTS = {
                "plot_training_curves"),
     "._train": ("FEATURE_MODEL_SAMPLES", "SUITE", "train_model", "train_suite", "training_config"),
 }
-_MODULE_OF = {name: module for module, names in _EXPORTS.items() for name in names}
-
-__all__ = sorted(_MODULE_OF)
-
-
-def __getattr__(name: str):
-    module = _MODULE_OF.get(name)
-    if module is None:
-        raise AttributeError(f"module 'travlib.classify' has no attribute {name!r}")
-    value = getattr(importlib.import_module(module, __name__), name)
-    globals()[name] = value
-    return value
-
-
-def __dir__() -> list[str]:
-    return sorted(set(globals()) | set(__all__))
+__getattr__, __dir__, __all__ = lazy_face(__name__, _EXPORTS, globals())

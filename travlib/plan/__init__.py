@@ -32,40 +32,24 @@ Imports: :mod:`travlib.travmap` (the maps it reads), :mod:`travlib.mapping` and
 travlib imports it.
 """
 
-import importlib
+from .._lazy import lazy_face
 
 # Names are imported on first use (PEP 562): ``travlib --help`` (which imports
 # ``travlib.plan.cli``) needs none of them, nor numba, pandas or pybullet.
 _EXPORTS = {
-    "_analyse": ("PlanCheck", "arrival_calibration", "calibration_summary"),
-    "_check": ("check_plans",),
-    "_check_config": ("CheckConfig",),
-    "_draw": ("draw_plans",),
-    "_execute": ("run_plans",),
-    "_follow": ("FollowConfig", "PathFollower"),
-    "_graph": ("HEADINGS", "GraphConfig", "PlanningGraph", "is_turn"),
-    "_maps": ("PlanMap", "planning_map", "read_map", "slope_proxy_map", "load_planning_map"),
-    "_plan": ("GoalSearch", "ParetoFront", "PlannedPath", "PlanResult", "most_probable_path", "pareto_front",
+    "._analyse": ("PlanCheck", "arrival_calibration", "calibration_summary"),
+    "._check": ("check_plans",),
+    "._check_config": ("CheckConfig",),
+    "._draw": ("draw_plans",),
+    "._execute": ("run_plans",),
+    "._follow": ("FollowConfig", "PathFollower"),
+    "._graph": ("HEADINGS", "GraphConfig", "PlanningGraph", "is_turn"),
+    "._maps": ("PlanMap", "planning_map", "read_map", "slope_proxy_map", "load_planning_map"),
+    "._plan": ("GoalSearch", "ParetoFront", "PlannedPath", "PlanResult", "most_probable_path", "pareto_front",
               "paths_table", "plan", "reachability", "select_paths", "shortest_path"),
-    "_plot": ("plot_calibration", "plot_edge_calibration", "plot_graph_window", "plot_paths",
+    "._plot": ("plot_calibration", "plot_edge_calibration", "plot_graph_window", "plot_paths",
               "plot_reachability", "plot_tradeoff"),
-    "_rerun": ("log_checks",),
+    "._rerun": ("log_checks",),
     "..metrics": ("wilson_interval",),
 }
-_MODULE_OF = {name: module for module, names in _EXPORTS.items() for name in names}
-
-__all__ = sorted(_MODULE_OF)
-
-
-def __getattr__(name: str):
-    module = _MODULE_OF.get(name)
-    if module is None:
-        raise AttributeError(f"module 'travlib.plan' has no attribute {name!r}")
-    target = module if module.startswith("..") else f".{module}"
-    value = getattr(importlib.import_module(target, __name__), name)
-    globals()[name] = value
-    return value
-
-
-def __dir__() -> list[str]:
-    return sorted(set(globals()) | set(__all__))
+__getattr__, __dir__, __all__ = lazy_face(__name__, _EXPORTS, globals())

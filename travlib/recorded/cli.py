@@ -153,7 +153,7 @@ def _cmd_fit(args: argparse.Namespace) -> int:
 
 def register(subparsers) -> None:
     """Add ``import-runs``, ``replay`` and ``fit-robot``."""
-    from ..cli_args import add_heightmap_source_args
+    from ..cli_args import add_heightmap_source_args, add_robot_arg, add_worker_args
 
     p = subparsers.add_parser(
         "import-runs",
@@ -190,7 +190,7 @@ def register(subparsers) -> None:
         default=None,
         help="drop the first S seconds of every run (default: 2 s for paper-gazebo, else 0)",
     )
-    p.add_argument("--robot", metavar="NAME|FILE", default=None, help="robot (registered name or robot file)")
+    add_robot_arg(p)
     p.add_argument("--out", required=True, metavar="DIR", help="dataset folder")
     p.add_argument("--no-recording", action="store_true", help="do not write recording.rrd")
     p.add_argument("--json", action="store_true", help="print one line of JSON")
@@ -209,9 +209,8 @@ def register(subparsers) -> None:
     p.add_argument(
         "--start-s", type=float, metavar="S", default=2.0, help="start time in the recorded run [s]"
     )
-    p.add_argument("--robot", metavar="NAME|FILE", default=None, help="robot (registered name or robot file)")
-    p.add_argument("--workers", type=int, metavar="W", default=None, help="local worker processes")
-    p.add_argument("--scheduler", metavar="ADDRESS", default=None, help="run on a Dask distributed scheduler")
+    add_robot_arg(p)
+    add_worker_args(p)
     p.add_argument("--no-recording", action="store_true", help="do not write recording.rrd")
     p.add_argument("--json", action="store_true", help="print one line of JSON (no progress bar)")
     p.set_defaults(func=_cmd_replay)
@@ -235,12 +234,11 @@ def register(subparsers) -> None:
     p.add_argument(
         "--holdout", default=None, metavar="T1,T2", help="terrains to hold out (default: every second)"
     )
-    p.add_argument("--robot", metavar="NAME|FILE", default=None, help="robot to start from")
+    add_robot_arg(p, "the robot to start from (registered name or robot file)")
     p.add_argument("--rounds", type=int, default=2, help="rounds of coordinate descent (default 2)")
     p.add_argument(
         "--start-s", type=float, metavar="S", default=2.0, help="start time in the recorded run [s]"
     )
-    p.add_argument("--workers", type=int, metavar="W", default=None, help="local worker processes")
-    p.add_argument("--scheduler", metavar="ADDRESS", default=None, help="run on a Dask distributed scheduler")
+    add_worker_args(p)
     p.add_argument("--json", action="store_true", help="print one line of JSON (no progress bar)")
     p.set_defaults(func=_cmd_fit)

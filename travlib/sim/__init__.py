@@ -25,36 +25,20 @@ stages (heightmap, patches, io, maps, sources, cache, config, parallel, profiles
 classify, mapping, plan or recorded, which use it.
 """
 
-import importlib
-
+from .._lazy import lazy_face
 from . import _quiet  # noqa: F401  (imports pybullet once, without its C-level banner)
 
 # Names are imported on first use (PEP 562): ``travlib --help`` needs none of them.
 _EXPORTS = {
-    "robots": ("ROBOTS", "WHEEL_SHAPES", "RobotSpec", "get_robot", "load_robot_file", "save_robot_file"),
-    "urdf": ("robot_urdf", "urdf_path"),
-    "physics": ("PhysicsConfig",),
-    "ground": ("Terrain", "TerrainGrid", "terrain_grid"),
-    "run_config": ("END_REASONS", "EXCLUDED_REASONS", "FAILURE_REASONS", "MODES", "POSE_COLUMNS", "RunConfig",
-                   "RunResult", "StartPose", "turn_window_s"),
-    "starts": ("Region", "footprint_fit", "sample_start_pose"),
-    "labels": ("forward_progress_m", "is_turnable", "turned_angle_rad"),
-    "run": ("simulate_run",),
-    "world": ("Simulator", "get_simulator"),
+    ".robots": ("ROBOTS", "WHEEL_SHAPES", "RobotSpec", "get_robot", "load_robot_file", "save_robot_file"),
+    ".urdf": ("robot_urdf", "urdf_path"),
+    ".physics": ("PhysicsConfig",),
+    ".ground": ("Terrain", "TerrainGrid", "terrain_grid"),
+    ".run_config": ("END_REASONS", "EXCLUDED_REASONS", "FAILURE_REASONS", "MODES", "POSE_COLUMNS",
+                    "RunConfig", "RunResult", "StartPose", "turn_window_s"),
+    ".starts": ("Region", "footprint_fit", "sample_start_pose"),
+    ".labels": ("forward_progress_m", "is_turnable", "turned_angle_rad"),
+    ".run": ("simulate_run",),
+    ".world": ("Simulator", "get_simulator"),
 }
-_MODULE_OF = {name: module for module, names in _EXPORTS.items() for name in names}
-
-__all__ = sorted(_MODULE_OF)
-
-
-def __getattr__(name: str):
-    module = _MODULE_OF.get(name)
-    if module is None:
-        raise AttributeError(f"module 'travlib.sim' has no attribute {name!r}")
-    value = getattr(importlib.import_module(f".{module}", __name__), name)
-    globals()[name] = value
-    return value
-
-
-def __dir__() -> list[str]:
-    return sorted(set(globals()) | set(__all__))
+__getattr__, __dir__, __all__ = lazy_face(__name__, _EXPORTS, globals())

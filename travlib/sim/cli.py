@@ -136,7 +136,7 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
 
 def register(subparsers) -> None:
     """Add the ``simulate`` command."""
-    from ..cli_args import add_heightmap_source_args
+    from ..cli_args import add_heightmap_source_args, add_robot_arg, add_worker_args
 
     p = subparsers.add_parser(
         "simulate", help="simulate the robot, label the runs and write a dataset",
@@ -161,12 +161,8 @@ def register(subparsers) -> None:
                    help="length of a straight run [s of simulated time] (default: the paper's 20 s)")
     p.add_argument("--stuck-exit", action="store_true",
                    help="end a straight run once the robot is stuck (off: the paper's fixed-length runs)")
-    p.add_argument("--robot", metavar="NAME|FILE", default=None,
-                   help="the robot: a registered name (default p3at) or a robot file (.toml/.yaml)")
-    p.add_argument("--workers", type=int, metavar="W", default=None,
-                   help="local worker processes (default: the profile's)")
-    p.add_argument("--scheduler", metavar="ADDRESS", default=None,
-                   help="run on a Dask distributed scheduler at ADDRESS instead of local processes")
+    add_robot_arg(p)
+    add_worker_args(p)
     p.add_argument("--out", required=True, metavar="DIR", help="dataset folder")
     p.add_argument("--no-recording", action="store_true", help="do not write recording.rrd")
     p.add_argument("--json", action="store_true", help="print one line of JSON (no progress bar)")

@@ -360,3 +360,45 @@ def test_replay_refuses_what_is_not_recorded_runs(flat_file, tmp_path, capsys):
         rc = cli.main(["replay", str(target), "--out", str(tmp_path / "r"), "--json"])
         err = capsys.readouterr().err.strip()
         assert rc == 2 and message in err and "\n" not in err
+
+
+# ----------------------------------------------------------------- walls
+def _wall_run(behaviour: str) -> pd.DataFrame:
+    """A run driving at 15 degrees towards the wall of the test below; from the contact on (y >= 2.2 m,
+    the wall's face at 2.6 m) it turns to face the wall, swings away, keeps on along it or stops."""
+    t = np.arange(0, 10.0, 0.05)
+    x, y, yaw = [1.0], [2.23], [np.radians(15.0)]
+    for _ in t[1:]:
+        h, v = yaw[-1], 0.15
+        if y[-1] >= 2.2:
+            if behaviour == "turned in":
+                h, v = min(h + np.radians(1.0), np.radians(85.0)), 0.0
+            elif behaviour == "swung away":
+                h = max(h - np.radians(1.0), np.radians(-20.0))
+            elif behaviour == "stopped":
+                v = 0.0
+        x.append(x[-1] + v * 0.05 * np.cos(h))
+        y.append(min(y[-1] + v * 0.05 * np.sin(h), 2.35))
+        yaw.append(h)
+    return pd.DataFrame({"run": behaviour, "t_s": t, "x_m": x, "y_m": y, "z_m": np.nan, "roll_rad": 0.0,
+                         "pitch_rad": 0.0, "yaw_rad": yaw})
+
+
+def test_wall_contacts_tell_what_the_robot_did(tmp_path):
+    from travlib.recorded import WALL_OUTCOMES, wall_contact_table, wall_contacts
+
+    z = np.zeros((200, 300))
+    yc = (np.arange(200) + 0.5) * 0.02
+    z[(yc > 2.6) & (yc < 3.0), :] = 0.4
+    np.save(tmp_path / "wall.npy", z)
+    runs = pd.concat([_wall_run(b) for b in WALL_OUTCOMES])
+    runs.to_csv(tmp_path / "runs.csv", index=False)
+    rep = import_runs([tmp_path / "runs.csv"], str(tmp_path / "wall.npy"), tmp_path / "d", resolution_m=0.02,
+                      start_s=0.0, recording=False)
+    c = wall_contacts(rep.dataset)
+    names = rep.dataset.runs().set_index("run_id")["source_run"]
+    got = dict(zip(names.loc[c["run_id"]], c["outcome"], strict=True))
+    assert got == {b: b for b in WALL_OUTCOMES}
+    assert c["incidence_deg"].between(70, 80).all()
+    table = wall_contact_table({"these": c})
+    assert table.loc["these", "contacts"] == 4 and table.loc["these", "turned in"] == 0.25

@@ -33,3 +33,14 @@ def test_a_gentle_ramp_is_climbed_and_a_steep_one_is_not():
     table = behaviour_table(torques_nm=(2.5,), cases=cases)
     assert table.loc["20 deg ramp", ("2.5 N m", "outcome")] == "crossed"
     assert table.loc["35 deg ramp", ("2.5 N m", "outcome")] == "stalled"
+
+
+def test_glancing_wall_table():
+    from travlib.sim import RunConfig
+    from travlib.sim.behaviour import glancing_wall
+
+    t = glancing_wall(angles_deg=(5.0, 30.0), configs={"production": RunConfig()}, duration_s=8.0)
+    assert list(t.columns) == ["along the wall [m]", "final heading to the wall [deg]", "non-traversable"]
+    assert t.loc[("production", 5.0), "along the wall [m]"] > 0.9          # slides along at 0.15 m/s
+    assert t.loc[("production", 5.0), "non-traversable"] == 0.0
+    assert t.loc[("production", 30.0), "non-traversable"] > 0.5            # pinned against the wall

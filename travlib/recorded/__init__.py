@@ -31,6 +31,7 @@ from ._shipped import (
     robot_file,
 )
 from ._table import POSE_COLUMNS, RUN_MODES, TABLE_COLUMNS, RecordedRun, Skipped, read_table, write_table
+from ._walls import WALL_OUTCOMES, wall_contact_table, wall_contacts
 
 __all__ = ["cached_replay", "compare", "DEFAULT_PARAMS", "fit_height_scale", "FIT_PARAMS", "fit_robot",
            "FitResult", "FORMATS", "HeightFit", "import_runs", "imported_runs", "ImportReport",
@@ -39,4 +40,5 @@ __all__ = ["cached_replay", "compare", "DEFAULT_PARAMS", "fit_height_scale", "FI
            "plot_replay_pairs", "POSE_COLUMNS", "read_paper_gazebo", "read_runs", "read_table",
            "RecordedRun", "replay", "replay_table", "ReplayReport", "ReplayRules", "REPORT_KEYS",
            "rest_height_m", "robot_file", "ROW_PERIOD_S", "RUN_MODES", "Skipped", "TABLE_COLUMNS",
-           "turn_window_for", "wheel_rest_height_m", "write_fit", "write_table"]
+           "turn_window_for", "wheel_rest_height_m", "write_fit", "write_table", "WALL_OUTCOMES",
+           "wall_contact_table", "wall_contacts"]

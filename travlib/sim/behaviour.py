@@ -29,7 +29,8 @@ from ..heightmap import Heightmap
 from .robots import get_robot
 from .run import RunConfig, simulate_run
 
-__all__ = ["BEHAVIOUR_CASES", "BehaviourCase", "behaviour_strip", "behaviour_table", "robot_behaviour"]
+__all__ = ["BEHAVIOUR_CASES", "GLANCING_WALL_M", "BehaviourCase", "behaviour_strip", "behaviour_table",
+           "glancing_wall", "robot_behaviour"]
 
 _RES_M = 0.02
 _X_M = (np.arange(300) + 0.5) * _RES_M  # a 6 m strip
@@ -143,3 +144,43 @@ def behaviour_table(torques_nm=(20.0, 2.5), cases=BEHAVIOUR_CASES, config: RunCo
         parts[f"{torque:g} N m"] = pd.DataFrame([robot_behaviour(c, cfg) for c in cases],
                                                 index=[c.name for c in cases])
     return pd.concat(parts, axis=1)
+
+
+#: Height of the wall of :func:`glancing_wall` [m] (the case of issue 16: a 40 cm wall).
+GLANCING_WALL_M = 0.40
+
+
+def glancing_wall(angles_deg=(5.0, 11.0, 20.0, 30.0), configs: dict | None = None,
+                  duration_s: float = 20.0):
+    """The robot driven at a shallow angle into a long wall beside it: what it does.
+
+    A 10 m x 5 m flat map with a :data:`GLANCING_WALL_M` wall along ``x`` (its near face at
+    ``y = 2.6 m``); the robot starts at ``(1.2, 2.1)`` m heading ``angle`` degrees towards the wall
+    and drives for ``duration_s``. For each named config (default: production physics and the
+    reference physics), per angle: how far it got along the wall [m], its final heading relative
+    to the wall [deg] (0: parallel, 90: facing it) and the non-traversable share of its samples.
+    """
+    import pandas as pd
+
+    from .labels import traversability_labels
+    from .physics import PhysicsConfig
+
+    res = _RES_M
+    xx, yy = np.meshgrid((np.arange(500) + 0.5) * res, (np.arange(250) + 0.5) * res)
+    z = np.where((yy > 2.6) & (yy < 3.0), GLANCING_WALL_M, 0.0).astype(np.float32)
+    hm = Heightmap(z, res, name="glancing-wall")
+    configs = configs or {"production": RunConfig(),
+                          "reference physics": RunConfig(physics=PhysicsConfig.reference())}
+    rows = []
+    for name, cfg in configs.items():
+        cfg = replace(cfg, max_duration_s=duration_s)
+        for angle in angles_deg:
+            p = simulate_run(hm, (1.2, 2.1, math.radians(angle)), cfg).poses
+            _, label = traversability_labels(p)
+            labelled = label[: max(len(p) - int(round(cfg.sample_rate_hz)), 0)]
+            heading = round(math.degrees(float(p["yaw_rad"].iloc[-1])), 0)
+            rows.append({"physics": name, "angle [deg]": angle,
+                         "along the wall [m]": round(float(p["x_m"].iloc[-1] - p["x_m"].iloc[0]), 2),
+                         "final heading to the wall [deg]": heading,
+                         "non-traversable": round(float(1 - labelled.mean()), 3) if len(labelled) else None})
+    return pd.DataFrame(rows).set_index(["physics", "angle [deg]"])

@@ -48,7 +48,8 @@ def _digest(terrain: str, kind: str) -> str:
 def paper_height_scales(robot="p3at") -> dict[str, dict]:
     """Per terrain: the height scale of its map (``scale``) and where it comes from: fitted to the
     base heights of its turn runs (``fit``: the :class:`~travlib.recorded.HeightFit` figures), or the
-    ``.world`` file's height (1.0) where the runs log none."""
+    ``.world`` file's height (1.0) where the runs log none. Fitted terrains also carry ``curve``:
+    the scales tried (``scales``) and the trimmed RMS residual at each (``rms_m``) [m]."""
     from ..cache import entry_path, write_json
     from ..sim.robots import get_robot
     from ..sources import read_heightmap
@@ -60,7 +61,7 @@ def paper_height_scales(robot="p3at") -> dict[str, dict]:
         "kind": "paper-height-scales",
         "files": {t: _digest(t, "turn") for t in PAPER_TURN_TERRAINS},
         "robot": spec,
-        "method": 2,
+        "method": 3,
     }
     folder = entry_path("recorded", key)
     path = folder / "scales.json"
@@ -77,6 +78,7 @@ def paper_height_scales(robot="p3at") -> dict[str, dict]:
                 "scale": fit.scale,
                 "source": "fitted to the turn runs' base heights",
                 "fit": fit.to_dict(),
+                "curve": {"scales": list(fit.scales), "rms_m": [round(r, 6) for r in fit.rms_curve_m]},
             }
         else:
             out[t] = {"scale": 1.0, "source": "the .world file (no logged height)"}

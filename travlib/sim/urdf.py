@@ -38,6 +38,9 @@ from .robot_spec import WHEEL_SHAPES, RobotSpec
 _WHEELS = (("front_left", +1, +1), ("front_right", +1, -1), ("rear_left", -1, +1), ("rear_right", -1, -1))
 _RING_SPHERES = 16
 _PLATE_M = 0.01
+# Visual only (pybullet ignores them in contact): the Pioneer's red chassis, black tyres.
+_CHASSIS_MATERIAL = '<material name="chassis_red"><color rgba="0.78 0.08 0.06 1"/></material>'
+_TYRE_MATERIAL = '<material name="tyre_black"><color rgba="0.08 0.08 0.08 1"/></material>'
 
 
 def _f(v: float) -> str:
@@ -100,7 +103,7 @@ def robot_urdf(spec: RobotSpec, wheel_shape: str = "cylinder") -> str:
         f'    <collision><origin xyz="0 0 {_f(plate_z)}"/><geometry><box size="{_f(lx)} '
         f'{_f(spec.plate_width_m)} {_f(_PLATE_M)}"/></geometry></collision>\n',
         f'    <visual><origin xyz="0 0 {_f(body_z)}"/><geometry><box size="{_f(lx)} {_f(ly)} {_f(lz)}"/>'
-        "</geometry></visual>\n",
+        f"</geometry>{_CHASSIS_MATERIAL}</visual>\n",
         "  </link>\n",
     ]
     for name, sx, sy in _WHEELS:
@@ -111,7 +114,7 @@ def robot_urdf(spec: RobotSpec, wheel_shape: str = "cylinder") -> str:
             _wheel_collision(spec, wheel_shape),
             f'    <visual><origin xyz="0 0 0" rpy="{_f(math.pi / 2)} 0 0"/>'
             f'<geometry><cylinder radius="{_f(r)}" '
-            f'length="{_f(w)}"/></geometry></visual>\n',
+            f'length="{_f(w)}"/></geometry>{_TYRE_MATERIAL}</visual>\n',
             "  </link>\n",
             f'  <joint name="{name}_wheel_joint" type="continuous"><parent link="base_link"/>'
             f'<child link="{name}_wheel"/>\n',

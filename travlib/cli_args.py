@@ -1,5 +1,5 @@
 """Command-line arguments that several commands share: the heightmap source and its scale, the
-robot, and where simulations run.
+robot, and where simulations run; and :func:`stdout_to_stderr` for commands whose C code prints.
 
 The top-level command line (:mod:`travlib.cli`) and the stage command lines
 (``travlib.sim.cli``, ``travlib.mapping.cli``, ``travlib.recorded.cli``) import these; nothing
@@ -9,6 +9,9 @@ here imports a command.
 from __future__ import annotations
 
 import argparse
+import contextlib
+import os
+import sys
 
 
 def add_heightmap_source_args(parser: argparse.ArgumentParser) -> None:
@@ -39,3 +42,18 @@ def add_worker_args(parser: argparse.ArgumentParser) -> None:
                         help="local worker processes (default: the profile's)")
     parser.add_argument("--scheduler", metavar="ADDRESS", default=None,
                         help="run on a Dask distributed scheduler at ADDRESS instead of local processes")
+
+
+@contextlib.contextmanager
+def stdout_to_stderr():
+    """Send file descriptor 1 to stderr while working (pybullet's C code prints to stdout),
+    so that this command's stdout holds only its own result; worker processes inherit it."""
+    sys.stdout.flush()
+    saved = os.dup(1)
+    try:
+        os.dup2(2, 1)
+        yield
+    finally:
+        sys.stdout.flush()
+        os.dup2(saved, 1)
+        os.close(saved)

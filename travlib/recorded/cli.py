@@ -69,9 +69,9 @@ def _cmd_replay(args: argparse.Namespace) -> int:
     robot, physics = robot_from_arg(args.robot)
     if args.workers is not None and args.workers < 1:
         raise TravlibError(f"--workers must be at least 1, got {args.workers}")
-    from ..sim.cli import _stdout_to_stderr
+    from ..cli_args import stdout_to_stderr
 
-    with _stdout_to_stderr():
+    with stdout_to_stderr():
         rep = replay(
             args.dirs,
             args.out,
@@ -115,9 +115,9 @@ def _cmd_fit(args: argparse.Namespace) -> int:
     holdout = [h.strip() for h in args.holdout.split(",") if h.strip()] if args.holdout else None
     if not str(args.out).endswith(".toml"):
         raise TravlibError(f"--out is a robot file ending in .toml, not {args.out}")
-    from ..sim.cli import _stdout_to_stderr
+    from ..cli_args import stdout_to_stderr
 
-    with _stdout_to_stderr():
+    with stdout_to_stderr():
         res = fit_robot(
             args.dirs,
             robot=robot,

@@ -22,30 +22,13 @@ turnable for ``--turn``), ``non_traversable_fraction``, ``balanced_samples``,
 from __future__ import annotations
 
 import argparse
-import contextlib
 import json
-import os
-import sys
 import time
 from dataclasses import replace
 from pathlib import Path
 
+from ..cli_args import stdout_to_stderr
 from ..errors import TravlibError
-
-
-@contextlib.contextmanager
-def _stdout_to_stderr():
-    """Send file descriptor 1 to stderr while working (pybullet's C code prints to stdout),
-    so that this command's stdout holds only its own result; worker processes inherit it."""
-    sys.stdout.flush()
-    saved = os.dup(1)
-    try:
-        os.dup2(2, 1)
-        yield
-    finally:
-        sys.stdout.flush()
-        os.dup2(saved, 1)
-        os.close(saved)
 
 
 def spec_from_args(args: argparse.Namespace):
@@ -111,7 +94,7 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     if args.workers is not None and args.workers < 1:
         raise TravlibError(f"--workers must be at least 1, got {args.workers}")
     spec = spec_from_args(args)
-    with _stdout_to_stderr():
+    with stdout_to_stderr():
         ds = generate_dataset(spec, args.out, workers=args.workers, scheduler=args.scheduler,
                               progress=not args.json, recording=not args.no_recording)
     c = ds.meta["counts"]

@@ -35,9 +35,10 @@ class Profile:
         How many terrains of each named set are used (the sets hold 30 and 10).
     training_samples, evaluation_samples : int
         Target sizes of the class-balanced views of the training and synthetic evaluation
-        datasets [samples] (the natural views are larger). The default profile's 150k / 50k
-        are what it takes to reach 1,000 / 300 distinct stop sites: a 20 s run is stopped in
-        about two places.
+        datasets [samples] (the natural views are larger). The default profile's 165k / 50k
+        are what it takes to reach 1,000 / 300 distinct stop sites (:data:`DATASET_TARGETS
+        <travlib.sim.dataset.DATASET_TARGETS>`): a 20 s run of the P3-AT is stopped in about
+        1.7 places (150k gave 955 training stop sites from 553 runs).
     real_samples : int
         Target size of the balanced view of each real-map evaluation dataset [samples].
     turn_runs : int
@@ -110,7 +111,7 @@ PROFILES: dict[str, Profile] = {
                      n_boot=100, map_headings=8, map_stride_m=0.2, maps_shown=("quarry",),
                      bars_test_full=False,
                      cost_terrains=3, cost_runs=1, cost_run_s=3.0, cost_batches=5, cost_map_side_m=5.0),
-    "default": Profile("default", training_terrains=30, evaluation_terrains=10, training_samples=150_000,
+    "default": Profile("default", training_terrains=30, evaluation_terrains=10, training_samples=165_000,
                        evaluation_samples=50_000, real_samples=5_000, turn_runs=1_000,
                        cnn_epochs=12, cnn_samples_per_epoch=15_000),
     "paper": Profile("paper", training_terrains=30, evaluation_terrains=10, training_samples=450_000,

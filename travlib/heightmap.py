@@ -156,7 +156,9 @@ def bilinear(grid: np.ndarray, fx, fy) -> np.ndarray:
     y0 = np.clip(np.floor(fy).astype(np.int64), 0, max(ny - 2, 0))
     tx = np.clip(fx - x0, 0.0, 1.0)
     ty = np.clip(fy - y0, 0.0, 1.0)
-    g = grid.astype(np.float64, copy=False)
-    z = ((g[y0, x0] * (1 - tx) + g[y0, x0 + 1] * tx) * (1 - ty)
-         + (g[y0 + 1, x0] * (1 - tx) + g[y0 + 1, x0 + 1] * tx) * ty)
+    def at(iy, ix):  # gather, then widen: a float32 grid is never copied whole (same values)
+        return grid[iy, ix].astype(np.float64, copy=False)
+
+    z = ((at(y0, x0) * (1 - tx) + at(y0, x0 + 1) * tx) * (1 - ty)
+         + (at(y0 + 1, x0) * (1 - tx) + at(y0 + 1, x0 + 1) * tx) * ty)
     return np.where(inside, z, np.nan)

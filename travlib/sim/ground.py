@@ -150,6 +150,17 @@ def terrain_grid(heightmap: Heightmap, box_m: tuple[float, float, float, float] 
                        spacing_m=k * res, fill_height_m=fill)
 
 
+@functools.lru_cache(maxsize=4)  # heightmaps are immutable and hash by identity
+def _whole_map_grid(heightmap: Heightmap, downsample: int, roughness_m: float, texture_length_m: float,
+                    texture_seed: int) -> TerrainGrid:
+    """:func:`terrain_grid` of the whole map, built once per map and physics (read-only arrays:
+    every run on a map shares it; building it cost about 25 ms a run on a 1600 x 1600 map)."""
+    grid = terrain_grid(heightmap, None, downsample, roughness_m, texture_length_m, texture_seed)
+    grid.heights_m.setflags(write=False)
+    grid.known.setflags(write=False)
+    return grid
+
+
 class TerrainSink(Protocol):
     """Where a :class:`Terrain` puts its heightfields (a :class:`~travlib.sim.world.Simulator`)."""
 
@@ -170,8 +181,8 @@ class Terrain:
 
     def __init__(self, sim: TerrainSink, heightmap: Heightmap, physics: PhysicsConfig):
         self.sim = sim
-        self.grid = terrain_grid(heightmap, None, physics.heightfield_downsample, physics.ground_roughness_m,
-                                 physics.ground_texture_length_m, physics.ground_texture_seed)
+        self.grid = _whole_map_grid(heightmap, physics.heightfield_downsample, physics.ground_roughness_m,
+                                    physics.ground_texture_length_m, physics.ground_texture_seed)
         self.tiled = bool(physics.crop)
         self.tile = int(physics.crop_tile_cells)
         self.margin_m = float(physics.crop_margin_m)

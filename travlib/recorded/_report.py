@@ -83,7 +83,7 @@ def parting_runs(replay_dir, n: int = 4) -> pd.DataFrame:
 
 def plot_replay_pairs(simulated, recorded: dict, rows: pd.DataFrame, axes, pad_m: float = 1.0):
     """Draw each of ``rows`` (replayed runs) on its heightmap: the recorded path (blue) and travlib's
-    (orange) from the common start (a triangle), on ``axes`` (one per row).
+    (orange) from the common start (a dot, and an arrow along the start heading), on ``axes`` (one per row).
 
     ``recorded`` maps a terrain name to its recorded dataset.
     """
@@ -103,9 +103,10 @@ def plot_replay_pairs(simulated, recorded: dict, rows: pd.DataFrame, axes, pad_m
         plot_heightmap(terrains[r["terrain"]], ax=ax, colorbar=False, cmap="gray")
         ax.plot(p_rec["x_m"], p_rec["y_m"], color="tab:blue", lw=2, label="Gazebo (recorded)")
         ax.plot(p_sim["x_m"], p_sim["y_m"], color="tab:orange", lw=2, label="travlib (replay)")
-        ax.plot(
-            [x0], [y0], marker=(3, 0, np.degrees(p_sim["yaw_rad"].iloc[0]) - 90), color="lime", ms=12, ls=""
-        )
+        yaw0 = float(p_sim["yaw_rad"].iloc[0])
+        ax.plot([x0], [y0], "o", color="lime", mec="k", ms=7)
+        ax.annotate("", xy=(x0 + 0.3 * np.cos(yaw0), y0 + 0.3 * np.sin(yaw0)), xytext=(x0, y0),
+                    arrowprops={"arrowstyle": "-|>", "color": "lime", "lw": 2})
         ax.set(
             xlim=(x0 - pad_m, x0 + pad_m),
             ylim=(y0 - pad_m, y0 + pad_m),

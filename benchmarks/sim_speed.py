@@ -44,8 +44,9 @@ Usage::
     python benchmarks/sim_speed.py --runs 8 --json out.json
     python benchmarks/sim_speed.py --candidate timestep_s=0.025,solver_iterations=50
     python benchmarks/sim_speed.py --runs 60 --reuse earlier.json --candidate ...  # only what is new
-    python benchmarks/sim_speed.py --runs 60 --candidate heightfield_downsample=2,timestep_s=1/40 \
-        --candidate-name "40 Hz, 1/2 res (previous production)" --json run.json \
+    python benchmarks/sim_speed.py --runs 40 --candidate heightfield_downsample=2,timestep_s=1/40 \
+        --candidate-name "40 Hz, 1/2 res (previous production)" --candidate timestep_s=1/40 \
+        --candidate-name "40 Hz, full res" --json run.json \
         --results benchmarks/results/sim_speed.json     # the committed figures, chapter 2 reads them
 
 This is a script, not a test: it takes minutes (the reference runs at a few

@@ -52,9 +52,9 @@ def _cmd_info(args: argparse.Namespace) -> int:
 
 
 def _cmd_maps(args: argparse.Namespace) -> int:
-    from .maps import GAZEBO_MAPS, REAL_MAPS
+    from .maps import MAPS
 
-    for m in [*REAL_MAPS.values(), *GAZEBO_MAPS.values()]:
+    for m in MAPS.values():
         print(f"{m.name:20s} {m.resolution_m:.4f} m/px  range {m.height_range_m:g} m  {m.description}")
     return 0
 

@@ -66,6 +66,8 @@ class RealMap:
         One line for tables.
     folder : str
         Folder of ``travlib/data`` holding the file.
+    attribution : str
+        The file of that folder that says where the map comes from.
     """
 
     name: str
@@ -79,6 +81,7 @@ class RealMap:
     mask_file: str | None = None
     description: str = ""
     folder: str = "maps"
+    attribution: str = "ATTRIBUTION.md"
 
     @property
     def quantum_m(self) -> float:
@@ -108,14 +111,16 @@ REAL_MAPS: dict[str, RealMap] = {m.name: m for m in [
 GAZEBO_WORLD_HEIGHTS_M = {"bars1": 0.3, "bumps1": 0.5, "custom1": 1.0, "gravelpit1": 3.0, "holes1": 1.0,
                           "rails1": 1.0, "slope_rocks1": 1.0, "steps1": 0.5}
 GAZEBO_MAPS: dict[str, RealMap] = {f"gazebo_{t}": RealMap(
-    f"gazebo_{t}", f"{t}.png", 10 / 512, h, "Gazebo runs", folder="gazebo",
+    f"gazebo_{t}", f"{t}.png", 10 / 512, h, "Gazebo runs", folder="gazebo", attribution="README.md",
     description=f"the paper's Gazebo terrain {t} (10 m, {h:g} m high in its .world file)")
     for t, h in GAZEBO_WORLD_HEIGHTS_M.items()}
+#: Every registered map: the real maps, then the Gazebo terrains.
+MAPS: dict[str, RealMap] = {**REAL_MAPS, **GAZEBO_MAPS}
 
 
 def registered_map(name: str) -> RealMap | None:
     """The :class:`RealMap` registered as ``name`` (a real map or a Gazebo terrain), or ``None``."""
-    return REAL_MAPS.get(name) or GAZEBO_MAPS.get(name)
+    return MAPS.get(name)
 
 
 def map_file(filename: str, folder: str = "maps"):
@@ -147,8 +152,7 @@ def load_map(name: str) -> Heightmap:
     """
     spec = registered_map(name)
     if spec is None:
-        raise HeightmapError(f"unknown map {name!r}; registered maps: {', '.join(REAL_MAPS)}, "
-                             f"{', '.join(GAZEBO_MAPS)}")
+        raise HeightmapError(f"unknown map {name!r}; registered maps: {', '.join(MAPS)}")
     with resources.as_file(map_file(spec.file, spec.folder)) as path:
         hm = load_png(path, spec.resolution_m, spec.height_range_m, name=name, nodata_value=spec.nodata_value)
     z = np.array(hm.heights_m)
@@ -161,6 +165,5 @@ def load_map(name: str) -> Heightmap:
     if spec.smooth_sigma_px > 0:
         z = smooth_nan(z, spec.smooth_sigma_px)
     meta = {**hm.meta, "dataset": spec.dataset, "smooth_sigma_px": spec.smooth_sigma_px,
-            "attribution": f"travlib/data/{spec.folder}/"
-                           f"{'ATTRIBUTION' if spec.folder == 'maps' else 'README'}.md"}
+            "attribution": f"travlib/data/{spec.folder}/{spec.attribution}"}
     return Heightmap(z, spec.resolution_m, name=name, meta=meta)

@@ -14,7 +14,7 @@ from pathlib import Path
 from .errors import HeightmapError
 from .heightmap import Heightmap
 from .io import NPY_SUFFIXES, PNG_SUFFIXES, TIFF_SUFFIXES, load_geotiff, load_npy, load_png
-from .maps import REAL_MAPS, load_map, registered_map
+from .maps import MAPS, load_map, registered_map
 
 __all__ = ["read_heightmap"]
 
@@ -39,7 +39,7 @@ def read_heightmap(source: str | Path, resolution_m: float | None = None,
         if suffix in PNG_SUFFIXES + TIFF_SUFFIXES + NPY_SUFFIXES:
             raise HeightmapError(f"cannot read heightmap {path}: no such file")
         raise HeightmapError(f"no such file or registered map: {text!r} "
-                             f"(registered: {', '.join(REAL_MAPS)})")
+                             f"(registered: {', '.join(MAPS)})")
     if path.is_dir():
         raise HeightmapError(f"cannot read heightmap {path}: it is a directory")
     if suffix in TIFF_SUFFIXES:

@@ -109,9 +109,7 @@ def evaluate(model: Model | None, datasets, *, balanced: bool = False, n_boot: i
     where it covers the view and filled otherwise (NaN outside the view), so that a second call on
     the other view predicts nothing again; ``raw_predictions`` the same with P before calibration.
     """
-    from ._data import resolve_dataset
-
-    datasets = [resolve_dataset(d) for d in (datasets if isinstance(datasets, (list, tuple)) else [datasets])]
+    datasets = _as_datasets(datasets)
     models = [model if model is not None else default_model_for(ds) for ds in datasets]
     for m, ds in zip(models, datasets, strict=True):
         m.check_dataset(ds)
@@ -135,18 +133,23 @@ def evaluate(model: Model | None, datasets, *, balanced: bool = False, n_boot: i
             "view": "balanced" if balanced else "natural", "datasets": rows}
 
 
+def _as_datasets(datasets) -> list:
+    """One dataset or a list of them (objects or folders) as a list of datasets."""
+    from ._data import resolve_dataset
+
+    return [resolve_dataset(d) for d in (datasets if isinstance(datasets, (list, tuple)) else [datasets])]
+
+
 def pooled_scores(model: Model | None, datasets, *, n_boot: int = 1000, seed: int = 0):
     """ACC, AUC (95 % bootstrap intervals over runs) and ECE of ``model`` on each dataset (natural
     view) and on all of them pooled (the samples of every dataset together, runs kept apart): a
     :class:`pandas.DataFrame` with one row per dataset and a last row ``pooled``."""
     import pandas as pd
 
-    from ._data import resolve_dataset
-
-    datasets = [resolve_dataset(d) for d in (datasets if isinstance(datasets, (list, tuple)) else [datasets])]
+    datasets = _as_datasets(datasets)
     preds: dict = {}
     res = evaluate(model, datasets, n_boot=n_boot, seed=seed, predictions=preds)
-    rows = {nm: r for nm, r in res["datasets"].items()}
+    rows = res["datasets"]
     y = np.concatenate([ds.labels for ds in datasets])
     p = np.concatenate([preds[nm] for nm in _unique_names(datasets)])
     groups = np.concatenate([k * 1_000_000 + ds.samples["run_id"].to_numpy()

@@ -8,9 +8,12 @@ whose committed results the chapter shows beside these.
 from __future__ import annotations
 
 import time
+from typing import TYPE_CHECKING
 
 import numpy as np
-import pandas as pd
+
+if TYPE_CHECKING:
+    import pandas as pd
 
 #: The paper's figures (Sec. IV-D, "Computational cost").
 PAPER_COSTS = {
@@ -30,6 +33,8 @@ PAPER_COSTS = {
 
 def time_terrains(configs) -> pd.DataFrame:
     """Seconds to generate each terrain config (``travlib.terrain.generate_terrain``)."""
+    import pandas as pd
+
     from ..terrain import generate_terrain
 
     rows = []
@@ -49,6 +54,8 @@ def time_simulation(heightmaps: dict, runs: int = 2, duration_s: float = 5.0, rn
     """
     from dataclasses import replace
 
+    import pandas as pd
+
     from ..sim import RunConfig, sample_start_pose, simulate_run
 
     rng = np.random.default_rng(rng)
@@ -66,6 +73,8 @@ def time_simulation(heightmaps: dict, runs: int = 2, duration_s: float = 5.0, rn
 
 def dataset_costs(datasets: dict) -> pd.DataFrame:
     """From the datasets' ``meta.json``: samples, simulated and wall time of building each one."""
+    import pandas as pd
+
     rows = []
     for name, ds in datasets.items():
         c = ds.meta.get("counts", {})

@@ -42,14 +42,12 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from ._analyse import PlanCheck, arrival_calibration, calibration_summary
+from ._analyse import PlanCheck
 from ._check_config import CheckConfig
-from ._draw import crop_map, draw_plans
-from ._execute import TRAJECTORY_COLUMNS, execute_plan, nominal_duration_s, run_plans
+from ._draw import draw_plans
+from ._execute import run_plans
 
-__all__ = ["TRAJECTORY_COLUMNS", "CheckConfig", "PlanCheck", "arrival_calibration", "calibration_summary",
-           "check_plans", "crop_map", "draw_plans", "execute_plan", "map_digest", "nominal_duration_s",
-           "run_plans"]
+__all__ = ["check_plans", "map_digest"]
 
 
 def map_digest(tmap) -> str:

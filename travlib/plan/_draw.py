@@ -13,12 +13,7 @@ from ._check_config import CheckConfig
 from ._graph import PlanningGraph, is_turn
 from ._plan import GoalSearch, pareto_front
 
-__all__ = ["crop_map", "draw_plans"]
-
-
-def crop_map(tmap, x_range_m: tuple[float, float], y_range_m: tuple[float, float]):
-    """The part of a map whose cell centres fall in the given ranges (:meth:`TraversabilityMap.crop`)."""
-    return tmap.crop(x_range_m, y_range_m)
+__all__ = ["draw_plans"]
 
 
 def _restable(heightmap, poses: np.ndarray, run_config) -> np.ndarray:
@@ -64,7 +59,7 @@ def draw_plans(tmap, heightmap, config: CheckConfig = CheckConfig(), run_config=
             goal = (start[0] + dist * math.cos(angle), start[1] + dist * math.sin(angle))
             u = rng.uniform()
             m = config.crop_margin_m
-            sub = crop_map(tmap, (min(start[0], goal[0]) - m, max(start[0], goal[0]) + m),
+            sub = tmap.crop((min(start[0], goal[0]) - m, max(start[0], goal[0]) + m),
                            (min(start[1], goal[1]) - m, max(start[1], goal[1]) + m))
             try:
                 g = PlanningGraph.from_map(sub)

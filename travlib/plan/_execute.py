@@ -92,7 +92,6 @@ def run_plans(heightmap, plans: pd.DataFrame, config: CheckConfig, workers: int 
     bar = tqdm(total=len(items), desc=f"plan checks {heightmap.name}", unit="path",
                disable=not progress or None, file=sys.stderr)
     if workers <= 1:
-        _init_worker(heightmap, config)
         for i, poses in items:
             results[i] = execute_plan(heightmap, poses, config)
             bar.update()

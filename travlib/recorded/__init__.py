@@ -15,7 +15,7 @@ below it imports it.
 
 from ._compare import REPORT_KEYS, ReplayReport, ReplayRules, compare
 from ._fit import DEFAULT_PARAMS, FIT_PARAMS, FitResult, fit_robot, write_fit
-from ._height import HeightFit, fit_height_scale, rest_height_m, wheel_rest_height_m
+from ._height import HeightFit, fit_height_scale, wheel_rest_height_m
 from ._import import FORMATS, ImportReport, import_runs, imported_runs, read_runs, turn_window_for
 from ._paper import LANDING_S, ROW_PERIOD_S, read_paper_gazebo
 from ._replay import load_report, replay
@@ -39,6 +39,6 @@ __all__ = ["cached_replay", "compare", "DEFAULT_PARAMS", "fit_height_scale", "FI
            "paper_runs_table", "PAPER_START_S", "PAPER_TERRAINS", "PAPER_TURN_TERRAINS", "parting_runs",
            "plot_replay_pairs", "POSE_COLUMNS", "read_paper_gazebo", "read_runs", "read_table",
            "RecordedRun", "replay", "replay_table", "ReplayReport", "ReplayRules", "REPORT_KEYS",
-           "rest_height_m", "robot_file", "ROW_PERIOD_S", "RUN_MODES", "Skipped", "TABLE_COLUMNS",
+           "robot_file", "ROW_PERIOD_S", "RUN_MODES", "Skipped", "TABLE_COLUMNS",
            "turn_window_for", "wheel_rest_height_m", "write_fit", "write_table", "WALL_OUTCOMES",
            "wall_contact_table", "wall_contacts"]

@@ -61,7 +61,7 @@ class ReplayReport:
     extra: dict = field(default_factory=dict)
 
     @staticmethod
-    def _figures(rows: pd.DataFrame, mode: str) -> dict:
+    def _figures(rows: pd.DataFrame) -> dict:
         if rows.empty:
             return {
                 "rated": 0,
@@ -78,7 +78,7 @@ class ReplayReport:
         return {
             "rated": int(len(rows)),
             "run_agreement": round(float(rows["agree"].mean()), 4),
-            "label_agreement": round(float(rows["label_agree"].sum() / max(n, 1)), 4) if n else None,
+            "label_agreement": round(float(rows["label_agree"].sum() / n), 4) if n else None,
             "non_traversable_fraction": {
                 "recorded": round(float(rows["recorded_negative"].sum() / n), 4) if n else None,
                 "simulated": round(float(rows["simulated_negative"].sum() / n), 4) if n else None,
@@ -98,9 +98,9 @@ class ReplayReport:
         reasons: dict[str, int] = {}
         for s in self.skipped:
             reasons[s["reason"]] = reasons.get(s["reason"], 0) + 1
-        out = {"runs": self.runs, "skipped_by_reason": reasons, **self._figures(self.rows, self.mode)}
+        out = {"runs": self.runs, "skipped_by_reason": reasons, **self._figures(self.rows)}
         out["per_terrain"] = {
-            t: {"runs": int(len(g)), **self._figures(g, self.mode)} for t, g in self.rows.groupby("terrain")
+            t: {"runs": int(len(g)), **self._figures(g)} for t, g in self.rows.groupby("terrain")
         }
         out["mode"] = self.mode
         out.update(self.extra)
@@ -160,14 +160,13 @@ def compare(
             ss = _stopped(
                 sim, horizon, rules, end in ("flipped", "fell") and sim["t_s"].iloc[-1] <= horizon + 1e-9
             )
-            _, lr = traversability_labels(_clip(rec, horizon), labels_cfg, failed=rs and rec_end == "flipped")
-            pr, _ = traversability_labels(_clip(rec, horizon), labels_cfg)
-            ps, ls = traversability_labels(_clip(sim, horizon), labels_cfg)
+            rc, sc = _clip(rec, horizon), _clip(sim, horizon)
+            pr, lr = traversability_labels(rc, labels_cfg)
+            ps, ls = traversability_labels(sc, labels_cfg)
             n = min(len(lr), len(ls))
             ok = ~np.isnan(pr[:n]) & ~np.isnan(ps[:n])
             lr, ls = lr[:n][ok], ls[:n][ok]
-            tr = rec[rec["t_s"] <= horizon + 1e-9].iloc[-1]
-            tsim = sim[sim["t_s"] <= horizon + 1e-9].iloc[-1]
+            tr, tsim = rc.iloc[-1], sc.iloc[-1]
             row.update(
                 recorded_stopped=rs,
                 simulated_stopped=ss,

@@ -28,33 +28,6 @@ from ..errors import TravlibError
 from ..heightmap import Heightmap
 
 
-def rotation_matrices(roll_rad, pitch_rad, yaw_rad) -> np.ndarray:
-    """``(N, 3, 3)`` rotations ``Rz(yaw) Ry(pitch) Rx(roll)`` (body to world)."""
-    r, p, y = (np.atleast_1d(np.asarray(a, dtype=np.float64)) for a in (roll_rad, pitch_rad, yaw_rad))
-    cr, sr, cp, sp, cy, sy = np.cos(r), np.sin(r), np.cos(p), np.sin(p), np.cos(y), np.sin(y)
-    return np.stack(
-        [
-            np.stack([cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr], -1),
-            np.stack([sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr], -1),
-            np.stack([-sp, cp * sr, cp * cr], -1),
-        ],
-        -2,
-    )
-
-
-def rest_height_m(
-    heightmap: Heightmap, points_m: np.ndarray, x_m, y_m, roll_rad, pitch_rad, yaw_rad, scale: float = 1.0
-) -> np.ndarray:
-    """Base height [m] at which a body with points ``points_m`` (base frame, ``(P, 3)``) at the
-    given poses just touches the heightmap scaled by ``scale`` (NaN where a point is off the map)."""
-    rot = rotation_matrices(roll_rad, pitch_rad, yaw_rad)  # (N, 3, 3)
-    world = np.einsum("nij,pj->npi", rot, points_m)  # (N, P, 3)
-    h = heightmap.height_at(
-        np.asarray(x_m)[:, None] + world[..., 0], np.asarray(y_m)[:, None] + world[..., 1]
-    )
-    return np.max(scale * h - world[..., 2], axis=1)
-
-
 def wheel_offsets(spec) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Contact-arc sample points of each wheel in the level robot frame: ``(u, v, lift)`` arrays of
     shape ``(4, K)``: forward and left offsets [m] and how far the wheel centre sits above a

@@ -39,7 +39,7 @@ import numpy as np
 import pandas as pd
 
 from ..errors import TravlibError
-from ._table import RecordedRun, Skipped, check_poses
+from ._table import RecordedRun, Skipped, _read_any, check_poses
 
 #: Simulated time of one row of a published run [s] (Gazebo's 100 Hz step).
 ROW_PERIOD_S = 0.01
@@ -109,19 +109,12 @@ def read_paper_gazebo(path, extent_m: tuple[float, float]) -> tuple[list[Recorde
     path = Path(path)
     if not path.exists():
         raise TravlibError(f"cannot read recorded runs {path}: no such file")
-    try:
-        if path.suffix.lower() == ".parquet":
-            df = pd.read_parquet(path)
-        elif path.suffix.lower() == ".csv":
-            df = pd.read_csv(path)
-        else:
-            raise TravlibError(
-                f"cannot read {path} as paper-gazebo runs: use the published .csv files "
-                "(or a bundle .parquet)"
-            )
-    except (OSError, ValueError, pd.errors.ParserError) as exc:
-        first = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
-        raise TravlibError(f"cannot read recorded runs {path}: {first}") from None
+    if path.suffix.lower() not in (".csv", ".parquet"):
+        raise TravlibError(
+            f"cannot read {path} as paper-gazebo runs: use the published .csv files "
+            "(or a bundle .parquet)"
+        )
+    df = _read_any(path)
     if path.suffix.lower() == ".parquet":
         if "csv" not in df.columns:
             raise TravlibError(f"{path}: a paper-gazebo bundle needs a csv column naming each row's run")

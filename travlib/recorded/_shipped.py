@@ -18,12 +18,14 @@ from importlib import resources
 from pathlib import Path
 
 from ..errors import TravlibError
+from ..maps import GAZEBO_WORLD_HEIGHTS_M
+from ._paper import LANDING_S
 
 #: The terrains of the shipped runs, and those with turn-in-place runs.
-PAPER_TERRAINS = ("bars1", "bumps1", "custom1", "gravelpit1", "holes1", "rails1", "slope_rocks1", "steps1")
+PAPER_TERRAINS = tuple(GAZEBO_WORLD_HEIGHTS_M)
 PAPER_TURN_TERRAINS = ("bars1", "bumps1", "gravelpit1", "slope_rocks1", "steps1")
-#: The replay's start in the published runs [s]: the robot has landed (``_paper.LANDING_S``).
-PAPER_START_S = 2.0
+#: The replay's start in the published runs [s]: the robot has landed.
+PAPER_START_S = LANDING_S
 
 
 def paper_runs_file(terrain: str, kind: str = "straight"):

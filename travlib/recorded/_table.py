@@ -242,11 +242,6 @@ def write_table(runs, path) -> Path:
     return path
 
 
-def yaw_unwrapped(poses: pd.DataFrame) -> np.ndarray:
-    """The run's yaw [rad] without jumps of 2 pi."""
-    return np.unwrap(poses["yaw_rad"].to_numpy())
-
-
 def resample(poses: pd.DataFrame, rate_hz: float, start_s: float = 0.0) -> pd.DataFrame:
     """Poses on a regular grid ``t0 + start_s + k / rate_hz`` [s] (``t_s`` restarts at 0).
 

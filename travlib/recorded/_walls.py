@@ -60,10 +60,10 @@ def wall_contacts(dataset, min_rise_m: float = 0.2, reach_m: float = 0.4, after_
     rows = []
     angles = np.radians(np.arange(-90, 91, 10))
     radii = np.linspace(0.2, reach_m, 5)
+    slopes = {name: np.gradient(_smoothed(hm), hm.resolution_m) for name, hm in terrains.items()}
     for (rid, name), run in traj.groupby(["run_id", "terrain"], sort=True):
         hm = terrains[name]
-        zs = _smoothed(hm)
-        gy, gx = np.gradient(zs, hm.resolution_m)
+        gy, gx = slopes[name]
         t = run["t_s"].to_numpy()
         x, y, yaw = (run[c].to_numpy() for c in ("x_m", "y_m", "yaw_rad"))
         ground = hm.height_at(x, y)

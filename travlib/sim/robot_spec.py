@@ -10,13 +10,10 @@ resolved by :func:`travlib.sim.robots.get_robot`.
 
 from __future__ import annotations
 
-import dataclasses
 import math
 from dataclasses import dataclass
 
-import numpy as np
-
-from ..config import to_dict
+from ..config import from_plain_dict, to_dict
 from ..errors import TravlibError
 
 __all__ = ["P3AT", "ROBOTS", "WHEEL_SHAPES", "RobotSpec"]
@@ -158,33 +155,10 @@ class RobotSpec:
         """Mass of the chassis [kg]: the total less the wheels."""
         return self.mass_kg - 4 * self.wheel_mass_kg
 
-    @property
-    def generated_urdf(self) -> bool:
-        """Whether the robot is simulated with a URDF generated from its dimensions."""
-        return self.urdf_file is None
-
     def nominal_turn_rate_radps(self, wheel_speed_mps: float) -> float:
         """Yaw rate [rad/s] of a turn in place with tyre surface speeds ``+-wheel_speed_mps``
         if the wheels did not slip (skid steering makes the real rate lower)."""
         return 2.0 * wheel_speed_mps / self.track_width_m
-
-    def contact_points_m(self, per_wheel: int = 36) -> np.ndarray:
-        """``(P, 3)`` points of the wheel rims (in the wheels' planes, three across the tread)
-        and of the chassis underside, in the base frame [m]: where the robot can touch the
-        ground (used to rest a robot at a logged orientation)."""
-        r, lift = self.wheel_radius_m, self.wheel_radius_m - self.base_height_m
-        a = np.linspace(0.0, 2 * np.pi, per_wheel, endpoint=False)
-        pts = []
-        for x in (self.wheelbase_m / 2, -self.wheelbase_m / 2):
-            for y in (self.track_width_m / 2, -self.track_width_m / 2):
-                for dy in (-self.wheel_width_m / 2, 0.0, self.wheel_width_m / 2):
-                    pts.append(np.stack([x + r * np.cos(a), np.full_like(a, y + dy), lift + r * np.sin(a)],
-                                        -1))
-        u, v = np.meshgrid(np.linspace(-self.length_m / 2, self.length_m / 2, 11),
-                           np.linspace(-self.body_width_m / 2, self.body_width_m / 2, 7))
-        under = np.full(u.size, self.ground_clearance_m - self.base_height_m)
-        pts.append(np.stack([u.ravel(), v.ravel(), under], -1))
-        return np.concatenate(pts)
 
     def to_dict(self) -> dict:
         """Plain dict of the fields, the keys of a robot file (:func:`travlib.config.to_dict` without
@@ -196,11 +170,7 @@ class RobotSpec:
     @classmethod
     def from_dict(cls, data: dict) -> RobotSpec:
         """A spec from :meth:`to_dict`'s output (a ``__type__`` key is ignored); unknown keys are an error."""
-        known = {f.name for f in dataclasses.fields(cls)}
-        extra = set(data) - known - {"__type__"}
-        if extra:
-            raise TravlibError(f"unknown robot fields: {', '.join(sorted(extra))}")
-        return cls(**{k: v for k, v in data.items() if k in known})
+        return from_plain_dict(cls, data)
 
 
 #: The simulated Pioneer 3-AT: the paper's robot as its authors simulated it.

@@ -191,9 +191,10 @@ def simulate_run(heightmap: Heightmap, start_pose, config: RunConfig | None = No
                         stuck_exit=config.stuck_exit and mode == "straight")
     rows: list[tuple] = []
     reason, detail = "timeout", "turn window elapsed" if turning else "max_duration_s elapsed"
+    steps = config.steps_per_sample
     for k in range(n_max + 1):
         if k:
-            sim.step(config.steps_per_sample)
+            sim.step(steps)
         pos, rpy, lin, ang = sim.base_state(robot)
         row = (k / config.sample_rate_hz, *pos, *rpy, *lin, *ang)
         rows.append(row)

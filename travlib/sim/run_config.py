@@ -18,7 +18,7 @@ from ..config import from_plain_dict, to_dict
 from ..errors import TravlibError, require_positive
 from ..heightmap import PATCH_SIDE_M
 from .physics import PhysicsConfig
-from .robots import RobotSpec, get_robot, is_robot_file
+from .robots import RobotSpec, get_robot, is_robot_file, load_robot_file
 
 __all__ = ["END_REASONS", "EXCLUDED_REASONS", "FAILURE_REASONS", "MIN_EDGE_MARGIN_M", "MODES", "POSE_COLUMNS",
            "SPAWN_CLEARANCE_M", "RunConfig", "RunResult", "StartPose", "robot_from_arg", "turn_window_s"]
@@ -235,8 +235,6 @@ def robot_from_arg(value) -> tuple[RobotSpec, dict]:
     """``--robot NAME|FILE`` as ``(spec, physics options)``: a registered robot has no physics
     options, a robot file may have a ``[physics]`` table (its keys checked against
     :class:`~travlib.sim.physics.PhysicsConfig`); ``None`` is the default robot."""
-    from .robots import load_robot_file
-
     if value is None:
         return get_robot(RunConfig.robot), {}
     if not is_robot_file(value):

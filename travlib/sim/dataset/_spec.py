@@ -74,8 +74,7 @@ class StartSpec:
     def __post_init__(self) -> None:
         if self.mode not in RUN_MODES or self.mode == "follow":
             raise TravlibError(f"a planned start's mode is straight, turn_ccw or turn_cw, not {self.mode!r}")
-        if not (self.duration_s > 0 and np.isfinite(self.duration_s)):
-            raise TravlibError(f"a planned start needs a positive duration, got {self.duration_s}")
+        require_positive(self.duration_s, "StartSpec.duration_s", unit="s")
 
 
 @dataclass(frozen=True)

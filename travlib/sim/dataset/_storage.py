@@ -131,7 +131,7 @@ def _run_row(i: int, r: RunRecord, lb: RunLabels) -> dict:
             "sim_time_s": r.sim_time_s, "n_poses": len(r.poses),
             "n_labelled": int(lb.labelled.sum()),
             "n_invalid_patch": int((lb.labelled & ~lb.valid).sum()), "n_samples": int(keep.sum()),
-            "n_positive": lb.positives, "n_stop_sites": int(lb.site.max() + 1),
+            "n_positive": lb.positives, "n_stop_sites": lb.stop_sites,
             "source_run": str(r.source_run or "")}
 
 

@@ -19,7 +19,7 @@ from ._height import HeightFit, fit_height_scale, wheel_rest_height_m
 from ._import import FORMATS, ImportReport, import_runs, imported_runs, read_runs, turn_window_for
 from ._paper import LANDING_S, ROW_PERIOD_S, read_paper_gazebo
 from ._replay import load_report, replay
-from ._report import paper_runs_table, parting_runs, plot_replay_pairs, replay_table
+from ._report import drive_table, fit_table, paper_runs_table, parting_runs, plot_replay_pairs, replay_table
 from ._shipped import (
     PAPER_START_S,
     PAPER_TERRAINS,
@@ -33,7 +33,8 @@ from ._shipped import (
 from ._table import POSE_COLUMNS, RUN_MODES, TABLE_COLUMNS, RecordedRun, Skipped, read_table, write_table
 from ._walls import WALL_OUTCOMES, wall_contact_table, wall_contacts
 
-__all__ = ["cached_replay", "compare", "DEFAULT_PARAMS", "fit_height_scale", "FIT_PARAMS", "fit_robot",
+__all__ = ["cached_replay", "compare", "DEFAULT_PARAMS", "drive_table", "fit_table", "fit_height_scale",
+           "FIT_PARAMS", "fit_robot",
            "FitResult", "FORMATS", "HeightFit", "import_runs", "imported_runs", "ImportReport",
            "LANDING_S", "load_report", "paper_dataset", "paper_height_scales", "paper_runs_file",
            "paper_runs_table", "PAPER_START_S", "PAPER_TERRAINS", "PAPER_TURN_TERRAINS", "parting_runs",

@@ -64,6 +64,33 @@ def replay_table(reports: dict) -> pd.DataFrame:
     return pd.concat(frames, axis=1)
 
 
+def fit_table(fits: dict) -> pd.DataFrame:
+    """The ``fits`` of ``benchmarks/results/gazebo_grounding.json`` as a table: per fit's start,
+    training and held-out terrains, before and after: outcome and label agreement and the score."""
+    rows = []
+    for start, fit in fits.items():
+        for split in ("train", "holdout"):
+            for when in ("before", "after"):
+                f = fit[when][split]
+                rows.append({"fit from": start, "terrains": split, "": when,
+                             "outcome agrees": f["run_agreement"], "labels agree": f["label_agreement"],
+                             "score": f["score"]})
+    return pd.DataFrame(rows).set_index(["fit from", "terrains", ""])
+
+
+def drive_table(drive: dict) -> pd.DataFrame:
+    """``benchmarks/results/gazebo_drive.json`` as a table: per robot, the 6 cm bar crossed (of the
+    trials) and each replayed terrain's simulated non-traversable fraction (Gazebo's in the header)."""
+    rows = {}
+    for label, r in drive["robots"].items():
+        row = {f"6 cm bar {case}": f"{v['crossed']}/{v['trials']}" for case, v in r["bar_6cm"].items()}
+        for t, v in r["replay"].items():
+            nt = v["non_traversable_fraction"]
+            row[f"{t} NT (Gazebo {nt['recorded']:.2f})"] = round(nt["simulated"], 3)
+        rows[label] = row
+    return pd.DataFrame(rows).T
+
+
 def parting_runs(replay_dir, n: int = 4) -> pd.DataFrame:
     """Up to ``n`` replayed runs where the two robots' outcomes differ (both kinds of disagreement,
     largest final distance first), from a replay folder's ``replay_runs.parquet``."""

@@ -30,7 +30,7 @@ from .robots import get_robot
 from .run import RunConfig, simulate_run
 
 __all__ = ["BEHAVIOUR_CASES", "GLANCING_WALL_M", "BehaviourCase", "behaviour_strip", "behaviour_table",
-           "glancing_wall", "robot_behaviour"]
+           "glancing_wall", "hole_balance", "robot_behaviour"]
 
 _RES_M = 0.02
 _X_M = (np.arange(300) + 0.5) * _RES_M  # a 6 m strip
@@ -166,8 +166,8 @@ def glancing_wall(angles_deg=(5.0, 11.0, 20.0, 30.0), configs: dict | None = Non
     from .physics import PhysicsConfig
 
     res = _RES_M
-    xx, yy = np.meshgrid((np.arange(500) + 0.5) * res, (np.arange(250) + 0.5) * res)
-    z = np.where((yy > 2.6) & (yy < 3.0), GLANCING_WALL_M, 0.0).astype(np.float32)
+    y = np.broadcast_to(((np.arange(250) + 0.5) * res)[:, None], (250, 500))
+    z = np.where((y > 2.6) & (y < 3.0), GLANCING_WALL_M, 0.0).astype(np.float32)
     hm = Heightmap(z, res, name="glancing-wall")
     configs = configs or {"production": RunConfig(),
                           "reference physics": RunConfig(physics=PhysicsConfig.reference())}
@@ -184,3 +184,30 @@ def glancing_wall(angles_deg=(5.0, 11.0, 20.0, 30.0), configs: dict | None = Non
                          "final heading to the wall [deg]": heading,
                          "non-traversable": round(float(1 - labelled.mean()), 3) if len(labelled) else None})
     return pd.DataFrame(rows).set_index(["physics", "angle [deg]"])
+
+
+def hole_balance(configs: dict | None = None, duration_s: float = 16.0):
+    """One wheel line driven over a hole 30 cm across and 20 cm deep (centred at ``(3, 1.5)`` m on a
+    6 m x 3 m strip), the robot starting at ``x = 1.5 m`` with its left wheels on the hole's centre
+    line: on a perfectly smooth heightfield pybullet can balance it on a diagonal pair of wheels,
+    the ground texture tips it in. For each named config (default: the smooth heightfield and
+    production physics): the largest roll [deg] and the least progress over one second [m].
+    """
+    import pandas as pd
+
+    from .labels import forward_progress_m
+    from .physics import PhysicsConfig
+
+    xx, yy = np.meshgrid(_X_M, (np.arange(150) + 0.5) * _RES_M)
+    hole = np.zeros((150, 300))
+    hole[(np.abs(xx - 3.0) < 0.15) & (np.abs(yy - 1.5) < 0.15)] = -0.2
+    hm = Heightmap(hole, _RES_M, name="hole")
+    configs = configs or {"smooth heightfield": RunConfig(physics=PhysicsConfig(ground_roughness_m=0.0)),
+                          "with the texture": RunConfig()}
+    rows = {}
+    for name, cfg in configs.items():
+        cfg = replace(cfg, max_duration_s=duration_s)
+        r = simulate_run(hm, (1.5, 1.5 - cfg.robot_spec.track_width_m / 2, 0.0), cfg)
+        rows[name] = {"largest |roll| [deg]": round(np.degrees(r.poses.roll_rad.abs().max()), 1),
+                      "slowest second [m]": round(np.nanmin(forward_progress_m(r.poses)), 3)}
+    return pd.DataFrame(rows).T

@@ -36,7 +36,8 @@ def _backdrop(ax, tmap, heightmap=None, alpha: float = 0.55):
 
     _relief(ax, heightmap)
     green = LinearSegmentedColormap.from_list("trav", [(0.5, 0.5, 0.5, 0.0), (0.05, 0.65, 0.1, 1.0)])
-    lo = np.asarray(tmap.min_prob())
+    # minimum over the known headings (NaN only where none is known), as the planner sees a cell
+    lo = np.fmin.reduce(np.asarray(tmap.prob, dtype=np.float64), axis=0)
     extent = _extent(tmap)
     ax.imshow(np.ma.masked_invalid(lo), origin="lower", extent=extent, cmap=green, vmin=0, vmax=1,
               alpha=alpha, interpolation="nearest")
@@ -74,7 +75,7 @@ def plot_paths(tmap, paths, ax=None, heightmap=None, start=None, goal=None, labe
 
     Parameters
     ----------
-    tmap : map with ``x_m, y_m, min_prob()``
+    tmap : map with ``x_m, y_m, prob``
     paths : list of PlannedPath
     heightmap : Heightmap, optional
         Shaded relief under the map.

@@ -173,7 +173,8 @@ def test_augmentations_are_the_patch_symmetries():
     from travlib.config import to_dict
 
     cfg = config_from_dict(CNNConfig, json.loads(json.dumps(to_dict(CNNConfig(augment=["mirror"])))))
-    assert cfg.augment == ("mirror",) and TurnCNNConfig().augment == ("mirror", "rot180")
+    assert cfg.augment == ("mirror",)
+    assert TurnCNNConfig().augment == ("rot180",)  # the mirror would swap a turn's direction
     assert TurnCNNConfig().split.balance == "weights"
 
 

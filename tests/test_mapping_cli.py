@@ -15,7 +15,8 @@ from travlib.classify import shipped_model_path
 from travlib.cli import main
 from travlib.mapping import load_traversability_map
 
-JSON_KEYS = {"cells", "orientations", "known_fraction", "seconds", "ms_per_m2", "out"}
+JSON_KEYS = {"cells", "orientations", "known_fraction", "seconds", "ms_per_m2", "out", "method", "turn",
+             "turn_directions", "move_prob", "feasible_fraction"}
 
 
 @pytest.fixture
@@ -46,6 +47,11 @@ def test_json_line_and_outputs(rough_npy, tmp_path):
     assert info["out"] == str(out) and info["ms_per_m2"] > 0
     assert np.isfinite(tmap.turn_prob).any() and tmap.cards["turn_model"]["kind"] == "turn-cnn"
     assert (tmp_path / "m.png").stat().st_size > 1000
+    # the shipped models: directions told apart, planning semantics, feasible poses on this rough ground
+    assert info["turn_directions"] == "ccw+cw" and info["move_prob"] == "planning"
+    assert 0.5 < info["feasible_fraction"] <= 1.0
+    with np.load(out) as f:
+        assert {"turn_prob_ccw", "turn_prob_cw", "move_prob", "pose_ok"} <= set(f.files)
 
 
 def test_geotiff_aligned_with_a_georeferenced_input(tmp_path):

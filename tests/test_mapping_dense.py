@@ -219,3 +219,55 @@ def test_no_known_patch_is_an_error(model):
         dense_map(Heightmap(z, 0.02), model, False, 4, 0.1)
     with pytest.raises(MappingError, match="nothing to map"):
         dense_map(Heightmap(np.zeros((61, 61)), 0.02), model, False, 4, 0.1)  # 1.22 m: no room at 45 deg
+
+
+def test_directions_of_a_ccw_turn_model_and_the_new_map_keys(model, tmp_path):
+    """A turn model in the counter-clockwise frame: ``turn_prob_ccw`` is the model on the patch,
+    ``turn_prob_cw`` the model on the mirrored patch (up to the lattice's pixel); the map file keeps
+    both, ``move_prob`` and ``pose_ok``; a model without the frame gives the same array for both."""
+    hm = rough_map(0.02, side_m=3.0, hole=False, base_m=0.0)
+    z = hm.heights_m.copy()
+    z[60:, 70:76] += 0.3                               # a wall: the two directions see it differently
+    hm = Heightmap(z, 0.02, name="wall")
+    turn = random_model(seed=5)
+    turn.card = {"kind": "turn-cnn", "turn_frame": "ccw"}
+    tmap = dense_map(hm, model, turn, 8, 0.1)
+    for key in ("turn_prob_ccw", "turn_prob_cw", "pose_ok", "move_prob"):
+        assert getattr(tmap, key) is not None, key
+    assert np.array_equal(tmap.move_prob, tmap.prob, equal_nan=True)  # no planning entry: the paper's P
+    known = np.isfinite(tmap.turn_prob_cw) & np.isfinite(tmap.turn_prob_ccw)
+    assert known.mean() > 0.2
+    assert np.abs(tmap.turn_prob_cw - tmap.turn_prob_ccw)[known].max() > 0.05
+    mean = 0.5 * (tmap.turn_prob_cw + tmap.turn_prob_ccw)
+    assert np.allclose(tmap.turn_prob_oriented, mean, equal_nan=True)
+    rng = np.random.default_rng(0)
+    k_all, r_all, c_all = np.nonzero(known)
+    pick = rng.choice(len(k_all), 40, replace=False)
+    errs = []
+    for k, r, c in zip(k_all[pick], r_all[pick], c_all[pick], strict=True):
+        p, ok = extract_patches(hm, np.array([tmap.x_m[c]]), np.array([tmap.y_m[r]]), 2 * np.pi * k / 8)
+        assert ok[0]
+        errs.append((tmap.turn_prob_ccw[k, r, c] - turn.predict_proba(p)[0],
+                     tmap.turn_prob_cw[k, r, c] - turn.predict_proba(p[:, ::-1, :].copy())[0]))
+    errs = np.abs(np.array(errs))
+    assert errs.mean(axis=0).max() < 0.02 and errs.max() < 0.1  # one lattice pixel off the exact pose at most
+    back = load_traversability_map(tmap.save(tmp_path / "m.npz"))
+    for key in ("turn_prob_ccw", "turn_prob_cw", "pose_ok", "move_prob"):
+        assert np.array_equal(getattr(back, key), getattr(tmap, key), equal_nan=True), key
+    assert back.pose_ok.dtype == bool and "turn_directions" in back.meta
+    turn.card = {"kind": "turn-cnn"}
+    same = dense_map(hm, model, turn, 8, 0.1)
+    assert np.array_equal(same.turn_prob_cw, same.turn_prob_ccw, equal_nan=True)
+
+
+def test_planning_map_of_the_card_gives_move_prob(model):
+    hm = rough_map(0.02, side_m=2.6, hole=False)
+    model.card = {"kind": "cnn", "planning": {"knots_p": [0.0, 0.5, 1.0], "knots_q": [0.1, 0.9, 0.99]}}
+    try:
+        tmap = dense_map(hm, model, False, 8, 0.1)
+    finally:
+        model.card = {"kind": "cnn", "test": True}
+    known = np.isfinite(tmap.prob)
+    expect = np.interp(tmap.prob[known], [0.0, 0.5, 1.0], [0.1, 0.9, 0.99])
+    assert np.allclose(tmap.move_prob[known], expect, atol=1e-6)
+    assert np.isnan(tmap.move_prob[~known]).all()

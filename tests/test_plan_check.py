@@ -135,3 +135,28 @@ def test_edge_bias_and_verdict_blame_the_edges():
     assert v["scores"]["(a) product of predicted edges"]["bins_judged"] == 2
     assert v["scores"]["(a) product of predicted edges"]["bins_within"] == 0
     assert check.calibration("recalibrated")["paths"].sum() == 80
+
+
+def test_arrival_ece_length_bands_and_the_winners_curse():
+    from travlib.plan import winners_curse
+
+    move = np.array([[0, 0, 0], [0.18, 0, 0]])
+    rows = []
+    for i, (p, arrived, length) in enumerate([(0.9, True, 5.0)] * 30 + [(0.9, False, 25.0)] * 30):
+        rows.append({"check_id": i, "poses": move, "edge_probabilities": np.array([p]), "arrived": arrived,
+                     "edge_reached": 0, "excluded": False, "outcome": "arrived" if arrived else "stuck",
+                     "predicted": p, "min_edge_probability": p, "length_m": length})
+    check = PlanCheck(pd.DataFrame(rows), {})
+    assert check.arrival_ece() == pytest.approx(0.4)           # predicted 0.9, half arrived
+    bands = check.calibration_by_length()
+    assert bands["length_band"].tolist() == ["0-10 m", "20-inf m"]
+    assert bands["arrived_rate"].tolist() == [1.0, 0.0]
+    rng = np.random.default_rng(0)
+    chosen = np.full(200, 0.95)
+    chosen_ok = rng.random(200) < 0.80                         # the planner's picks do worse ...
+    random_p = np.full(400, 0.95)
+    random_ok = rng.random(400) < 0.95                         # ... than unchosen edges rated the same
+    wc = winners_curse(chosen, chosen_ok, random_p, random_ok)
+    assert len(wc) == 1 and wc.loc[0, "chosen edges"] == 200 and wc.loc[0, "random edges"] == 400
+    assert wc.loc[0, "curse"] == pytest.approx(random_ok.mean() - chosen_ok.mean())
+    assert winners_curse(chosen[:5], chosen_ok[:5], random_p, random_ok)["curse"].isna().all()

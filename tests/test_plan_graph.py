@@ -124,3 +124,27 @@ def test_start_and_goal_snapping_and_errors():
         g.start_node(-0.5, 0.1, 0.0)
     with pytest.raises(TravlibError, match="off the map"):
         g.goal_nodes(0.1, 9.0)
+
+
+def test_planning_semantics_directions_and_feasible_poses_of_the_map():
+    """The graph multiplies ``move_prob`` when the map has it, takes each rotation's probability from
+    its own direction, and drops the poses the map marks infeasible."""
+    from dataclasses import replace
+
+    move = np.full((8, 3, 4), 0.5)
+    base = grid_map(move, np.full((3, 4), 0.9))
+    ccw = np.full((8, 3, 4), 0.8, np.float32)
+    cw = np.full((8, 3, 4), 0.6, np.float32)
+    ok = np.ones((8, 3, 4), bool)
+    ok[2, 1, 1] = False                                           # facing +y at (1, 1): the body does not fit
+    tmap = replace(base, move_prob=np.full(base.prob.shape, 0.95, np.float32), turn_prob_ccw=ccw,
+                   turn_prob_cw=cw, pose_ok=ok)
+    g = PlanningGraph.from_map(tmap)
+    n = int(g.node_index(0, 1, 1))
+    assert g.edge_prob[n, MOVE] == pytest.approx(0.95)
+    assert g.edge_prob[n, TURN_CCW] == pytest.approx(0.8) and g.edge_prob[n, TURN_CW] == pytest.approx(0.6)
+    assert not g.node_ok[2, 1, 1] and g.node_ok[0, 1, 1]
+    assert g.succ[int(g.node_index(1, 1, 1)), TURN_CCW] == -1    # no rotation into the infeasible pose
+    assert g.succ[int(g.node_index(2, 0, 1)), MOVE] == -1         # nor a move
+    old = PlanningGraph.from_map(base)                            # without them: prob and one turn array
+    assert old.edge_prob[n, MOVE] == pytest.approx(0.5) and old.edge_prob[n, TURN_CW] == pytest.approx(0.9)

@@ -42,7 +42,17 @@ class Profile:
     real_samples : int
         Target size of the balanced view of each real-map evaluation dataset [samples].
     turn_runs : int
-        Turn-in-place runs per dataset.
+        Turn-in-place runs of the ``training_turn`` dataset (one labelled sample each): the
+        default profile's 3,000 and the paper profile's 20,000. A turn run is cheap (a 4.1 s
+        window; 3,000 take about 4 minutes of 2 cores), and the turn CNN, which tells the two
+        directions apart (a clockwise turn is read from the mirrored patch), learns from
+        nothing else.
+    turn_eval_runs : int
+        Turn-in-place runs of every other turn dataset (``evaluation_turn``, ``quarry_turn``,
+        ...): 1,000 in the default profile, 3,000 at the paper profile (the paper's turn test
+        sets). Issue 18 asks for 3,000 / 20,000 here too; the default book's 30 minutes on 2
+        cores do not hold 3 x 3,000 turn runs beside the rest (about 12 minutes of them), so the
+        evaluation sets stay at these sizes and their intervals say how much that costs.
     workers : int
         Default number of local worker processes.
     cnn_epochs : int
@@ -83,6 +93,7 @@ class Profile:
     evaluation_samples: int
     real_samples: int
     turn_runs: int
+    turn_eval_runs: int = 0
     workers: int = 2
     cnn_epochs: int = 10
     cnn_samples_per_epoch: int | None = None
@@ -99,6 +110,10 @@ class Profile:
     cost_batches: int = 30
     cost_map_side_m: float = 10.0
 
+    def __post_init__(self) -> None:
+        if self.turn_eval_runs <= 0:  # a profile written before the two were told apart
+            object.__setattr__(self, "turn_eval_runs", self.turn_runs)
+
     def scaled(self, **changes) -> Profile:
         """A copy with some fields overridden."""
         return replace(self, **changes)
@@ -106,16 +121,16 @@ class Profile:
 
 PROFILES: dict[str, Profile] = {
     "smoke": Profile("smoke", training_terrains=4, evaluation_terrains=2, training_samples=1_500,
-                     evaluation_samples=600, real_samples=300, turn_runs=8, workers=1,
+                     evaluation_samples=600, real_samples=300, turn_runs=8, turn_eval_runs=8, workers=1,
                      cnn_epochs=2, cnn_samples_per_epoch=1_024, plan_checks=6, replay_runs_per_terrain=2,
                      n_boot=100, map_headings=8, map_stride_m=0.2, maps_shown=("quarry",),
                      bars_test_full=False,
                      cost_terrains=3, cost_runs=1, cost_run_s=3.0, cost_batches=5, cost_map_side_m=5.0),
     "default": Profile("default", training_terrains=30, evaluation_terrains=10, training_samples=165_000,
-                       evaluation_samples=50_000, real_samples=5_000, turn_runs=1_000,
+                       evaluation_samples=50_000, real_samples=5_000, turn_runs=3_000, turn_eval_runs=1_000,
                        cnn_epochs=12, cnn_samples_per_epoch=15_000),
     "paper": Profile("paper", training_terrains=30, evaluation_terrains=10, training_samples=450_000,
-                     evaluation_samples=150_000, real_samples=100_000, turn_runs=3_000,
+                     evaluation_samples=150_000, real_samples=100_000, turn_runs=20_000, turn_eval_runs=3_000,
                      cnn_epochs=100, cnn_samples_per_epoch=15_000, plan_checks=1_000),
 }
 

@@ -12,14 +12,25 @@ key                    shape, dtype     meaning
 ``yaw_rad``            (K,) f8          headings ``2 pi k / K`` [rad, CCW from +x]
 ``x_m``, ``y_m``       (C,), (R,) f8    cell centres [m] in the heightmap's frame
 ``turn_prob``          (R, C) f4        P(turning in place by 45 degrees succeeds)
+``move_prob``          (K, R, C) f4     P(a planned move along ``yaw_rad[k]`` succeeds) (optional)
 ``cards``              JSON text        ``{"model": card, "turn_model": card}`` (optional)
 ``lattice_yaw_rad``    (K,) f8          the pose lattice's angle per heading (optional)
 ``pixel_m``            ()               the lattice's spacing [m] (optional, 0.02)
 ``turn_prob_oriented`` (Kt, R, C) f4    P(turnable) facing ``turn_yaw_rad[k]`` (optional)
 ``turn_yaw_rad``,      (Kt,) f8         its headings and lattice angles (optional)
 ``turn_lattice_yaw_rad``
+``turn_prob_ccw``,     (Kt, R, C) f4    P(turning counter-clockwise / clockwise by 45 degrees
+``turn_prob_cw``                        succeeds) facing ``turn_yaw_rad[k]`` (optional)
+``pose_ok``            (Kt, R, C) bool  the robot's body fits at the cell's pose facing
+                                        ``turn_yaw_rad[k]`` (optional)
 ``meta``               JSON text        heightmap, method, timing, versions, format (optional)
 =====================  ===============  ==============================================
+
+``prob`` is the paper's per-patch label (the robot advances ``d`` within ``T``, on the natural mix of
+every pose of the training runs); ``move_prob`` is the same model's output with *planning semantics*
+(the robot arrives at the pose driving, or at rest after a turn: :mod:`travlib.classify._planning`),
+what the planner multiplies. A map without it (older files, models without a ``planning`` card entry)
+plans on ``prob``.
 
 Where a cell's patch is taken: the pose of cell ``(r, c)`` at heading ``k`` is the half-point
 of the square lattice of angle ``lattice_yaw_rad[k]`` and spacing ``pixel_m`` nearest to the
@@ -112,6 +123,18 @@ class TraversabilityMap:
         Heightmap, method, timing, versions.
     name : str
         A label (a file's stem, a heightmap's name).
+    move_prob : numpy.ndarray or None
+        ``(K, R, C)`` float32, P(a planned move along ``yaw_rad[k]`` from the cell's pose succeeds):
+        planning semantics (module docstring); ``None``: plan on ``prob``.
+    turn_prob_ccw, turn_prob_cw : numpy.ndarray or None
+        ``(Kt, R, C)`` float32, P(a turn in place by +45 / -45 degrees succeeds) facing
+        ``turn_yaw_rad[k]``. A direction-aware turn model gives the clockwise one from the mirrored
+        terrain (:func:`travlib.mapping.dense_map`); a model that does not know the direction gives
+        the same array for both. ``None``: the planner uses ``turn_prob_oriented`` for both.
+    pose_ok : numpy.ndarray or None
+        ``(Kt, R, C)`` bool, the robot's footprint fits the terrain at the cell's centre facing
+        ``turn_yaw_rad[k]`` (:func:`travlib.mapping.feasible_poses`); the planner drops the poses
+        where it does not. ``None``: not tested.
     """
 
     prob: np.ndarray
@@ -127,6 +150,10 @@ class TraversabilityMap:
     turn_lattice_yaw_rad: np.ndarray | None = None
     meta: dict = field(default_factory=dict)
     name: str = ""
+    move_prob: np.ndarray | None = None
+    turn_prob_ccw: np.ndarray | None = None
+    turn_prob_cw: np.ndarray | None = None
+    pose_ok: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         if self.lattice_yaw_rad is None:
@@ -153,6 +180,11 @@ class TraversabilityMap:
         h = self.stride_m / 2
         return (float(self.x_m[0] - h), float(self.x_m[-1] + h), float(self.y_m[0] - h),
                 float(self.y_m[-1] + h))
+
+    @property
+    def planning_prob(self) -> np.ndarray:
+        """``(K, R, C)`` what the planner multiplies: ``move_prob`` if the map has it, else ``prob``."""
+        return self.prob if self.move_prob is None else self.move_prob
 
     def min_prob(self) -> np.ndarray:
         """``(R, C)`` minimum over headings; NaN where any heading is unknown."""
@@ -192,6 +224,12 @@ class TraversabilityMap:
         p = self.prob[self.heading_index(yaw_rad), r, c].astype(np.float64)
         return np.where(inside, p, np.nan)
 
+    def planning_prob_at(self, x_m, y_m, yaw_rad) -> np.ndarray:
+        """Like :meth:`prob_at`, of what the planner multiplies (:attr:`planning_prob`)."""
+        r, c, inside = self.cell_index(x_m, y_m)
+        p = self.planning_prob[self.heading_index(yaw_rad), r, c].astype(np.float64)
+        return np.where(inside, p, np.nan)
+
     def crop(self, x_range_m: tuple[float, float], y_range_m: tuple[float, float]) -> TraversabilityMap:
         """The part of the map whose cell centres fall in the given ranges [m]."""
         xs, ys = np.asarray(self.x_m), np.asarray(self.y_m)
@@ -202,7 +240,9 @@ class TraversabilityMap:
             self.prob[:, r0:r1, c0:c1], self.yaw_rad, self.x_m[c0:c1], self.y_m[r0:r1],
             self.turn_prob[r0:r1, c0:c1], self.cards, self.lattice_yaw_rad, self.pixel_m,
             None if oriented is None else oriented[:, r0:r1, c0:c1], self.turn_yaw_rad,
-            self.turn_lattice_yaw_rad, dict(self.meta), f"{self.name}-crop")
+            self.turn_lattice_yaw_rad, dict(self.meta), f"{self.name}-crop",
+            *(None if a is None else a[:, r0:r1, c0:c1]
+              for a in (self.move_prob, self.turn_prob_ccw, self.turn_prob_cw, self.pose_ok)))
 
     # ------------------------------------------------------------ file
     def save(self, path) -> Path:
@@ -218,6 +258,9 @@ class TraversabilityMap:
         if self.turn_prob_oriented is not None:
             arrays.update(turn_prob_oriented=self.turn_prob_oriented, turn_yaw_rad=self.turn_yaw_rad,
                           turn_lattice_yaw_rad=self.turn_lattice_yaw_rad)
+        for key in ("move_prob", "turn_prob_ccw", "turn_prob_cw", "pose_ok"):
+            if getattr(self, key) is not None:
+                arrays[key] = getattr(self, key)
         try:
             with atomic_write(path) as fh:
                 np.savez_compressed(fh, **arrays)
@@ -268,6 +311,12 @@ def read_map(path) -> TraversabilityMap:
         raise TravlibError(f"{path}: inconsistent map arrays (prob {prob.shape}, turn_prob {turn.shape}, "
                            f"yaw_rad {data['yaw_rad'].shape}, x_m {data['x_m'].shape}, "
                            f"y_m {data['y_m'].shape})")
+    if "move_prob" in data and data["move_prob"].shape != prob.shape:
+        raise TravlibError(f"{path}: move_prob {data['move_prob'].shape} does not match prob {prob.shape}")
+    for key in ("turn_prob_ccw", "turn_prob_cw", "pose_ok"):
+        if key in data and (data[key].ndim != 3 or data[key].shape[1:] != prob.shape[1:]):
+            raise TravlibError(f"{path}: {key} {data[key].shape} does not match the map's cells "
+                               f"{prob.shape[1:]}")
     if min(prob.shape[1:]) < 2:
         raise TravlibError(f"{path}: a map needs at least 2 x 2 cells, has {prob.shape[1:]}")
     return TraversabilityMap(
@@ -275,4 +324,6 @@ def read_map(path) -> TraversabilityMap:
         cards=_json(data["cards"], {}) if "cards" in data else {},
         lattice_yaw_rad=data.get("lattice_yaw_rad"), pixel_m=float(data.get("pixel_m", 0.02)),
         turn_prob_oriented=data.get("turn_prob_oriented"), turn_yaw_rad=data.get("turn_yaw_rad"),
-        turn_lattice_yaw_rad=data.get("turn_lattice_yaw_rad"), meta=meta, name=path.stem)
+        turn_lattice_yaw_rad=data.get("turn_lattice_yaw_rad"), meta=meta, name=path.stem,
+        move_prob=data.get("move_prob"), turn_prob_ccw=data.get("turn_prob_ccw"),
+        turn_prob_cw=data.get("turn_prob_cw"), pose_ok=data.get("pose_ok"))

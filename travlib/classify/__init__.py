@@ -14,6 +14,10 @@ Calibration
     :data:`CALIBRATIONS` (``"natural"``, the default: temperature and bias fitted on the natural
     class mix of the validation split; ``"balanced-temperature"``; ``"none"``), see
     :mod:`travlib.classify._calibration`; :func:`fit_temperature_bias`, :func:`shift_prior`.
+Planning semantics
+    :func:`move_proba` (P that a move of a plan succeeds, from the calibrated P and the card's
+    ``planning`` entry), :func:`fit_planning`, :func:`arrival_mask` (the samples a planned robot can
+    be in: driving, or at rest after a turn), see :mod:`travlib.classify._planning`.
 Data
     :class:`SplitConfig`, :func:`make_split` (balance, validation held out by terrain or
     run), :func:`resolve_dataset`.
@@ -63,6 +67,8 @@ _EXPORTS = {
     "._files": ("MODEL_KINDS", "SHIPPED_FILES", "load_model", "make_model", "model_class", "save_model",
                 "shipped_model", "shipped_model_path"),
     "._net": ("TraversabilityNet",),
+    "._planning": ("apply_planning_calibration", "arrival_flags", "arrival_mask", "fit_planning",
+                   "move_proba"),
     "._plot": ("plot_bars_test", "plot_patch_gallery", "plot_reliability", "plot_roc",
                "plot_training_curves"),
     "._train": ("FEATURE_MODEL_SAMPLES", "SUITE", "train_model", "train_suite", "training_config"),

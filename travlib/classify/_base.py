@@ -29,6 +29,12 @@ FORMAT_VERSION = 1
 #: The patch of every model so far (60 px, 1.2 m, 0.02 m/px).
 DEFAULT_PATCH = PatchConfig()
 
+#: A turnability model's card entry ``turn_frame``: it learned from patches in the frame of a
+#: counter-clockwise turn (clockwise turns mirrored, :meth:`~travlib.sim.dataset.Dataset.model_patches`),
+#: so it predicts a counter-clockwise turn, and a clockwise one from the mirrored patch. A card without
+#: it (trained before the directions were told apart) predicts a turn of either direction.
+TURN_FRAME = "ccw"
+
 #: The label a model predicts (P of the positive class), by dataset mode.
 LABEL_KINDS = ("traversable", "turnable")
 
@@ -172,6 +178,23 @@ class Model:
         return f"<{type(self).__name__} {self.kind!r} {self.label_kind} {self.robot} {state}{extra}>"
 
     # ------------------------------------------------------------------ cards
+    def _add_planning(self, split) -> None:
+        """Fit the planning-semantics map of a trained traversability model and put it in the card
+        (``card["planning"]``, :mod:`travlib.classify._planning`); nothing for turnability."""
+        from ._planning import fit_planning
+
+        planning = fit_planning(self, split)
+        if planning is not None:
+            self.card["planning"] = planning
+
+    def move_proba(self, patches, batch_size: int = 4096) -> np.ndarray:
+        """P that a planned move from each patch's pose succeeds (planning semantics,
+        :func:`travlib.classify.move_proba`): :meth:`predict_proba` mapped by the card's ``planning``
+        entry (unchanged without one)."""
+        from ._planning import move_proba
+
+        return move_proba(self, self.predict_proba(patches, batch_size))
+
     def _make_card(self, split, metrics: dict, calibration: dict | None = None, history=None,
                    wall_s: float | None = None) -> dict:
         import sklearn
@@ -187,7 +210,8 @@ class Model:
                 "travlib_version": library_version(),
                 "libraries": {"numpy": np.__version__, "scikit-learn": sklearn.__version__,
                               "torch": torch.__version__},
-                "created_unix_s": round(time.time(), 3), "provisional": False}
+                "created_unix_s": round(time.time(), 3), "provisional": False,
+                **({"turn_frame": TURN_FRAME} if self.label_kind == "turnable" else {})}
 
 
 # ============================================================== registry

@@ -209,6 +209,7 @@ class HogForestModel(CalibratedModel):
                                "threshold": t.threshold.astype(np.float64),
                                "p1": frac[:, pos] if pos is not None else np.zeros(len(v))})
         self.card = _fit_card(self, split, t0, len(train))
+        self._add_planning(split)
         self.card["features"] = {"name": "hog", "n_features": int(x.shape[1])}
         return self
 
@@ -296,6 +297,7 @@ class GeometricModel(CalibratedModel):
             self.coef = sign * lr.coef_[0].astype(np.float64)
             self.intercept = float(sign * lr.intercept_[0])
         self.card = _fit_card(self, split, t0, len(train))
+        self._add_planning(split)
         from ._features import GEOMETRIC_FEATURES
 
         self.card["features"] = {"name": "geometric", "columns": list(GEOMETRIC_FEATURES),
@@ -352,6 +354,7 @@ class BaselineModel(Model):
         proba = dummy.predict_proba(np.zeros((1, 1)))[0]
         self.p_positive = float(proba[list(dummy.classes_).index(True)]) if True in dummy.classes_ else 0.0
         self.card = _fit_card(self, split, t0)
+        self._add_planning(split)
         return self
 
     def _predict(self, patches: np.ndarray) -> np.ndarray:

@@ -100,13 +100,13 @@ class CNNConfig:
         Label-preserving symmetries applied at random to each training patch (each with
         probability 1/2, drawn from the seeded generator): ``"mirror"``, the patch mirrored
         across the robot's heading axis (the robot is left-right symmetric; for a turn in
-        place the mirror swaps the direction, which the datasets draw by a fair coin, so the
-        label's distribution is unchanged); ``"rot180"``, the patch rotated by 180 degrees
+        place the mirror swaps the direction, so a turn model that uses it cannot tell the two
+        apart); ``"rot180"``, the patch rotated by 180 degrees
         (exact for turns in place of a front-back symmetric robot, wrong for driving
         straight). Default: none (the paper's). Measured at the paper profile (previous physics
         settings): the traversability
         CNN with ``("mirror",)`` stopped early after 18 epochs at a synthetic-evaluation AUC of
-        0.951, against 0.964 without; the turn CNN gains (:class:`TurnCNNConfig`).
+        0.951, against 0.964 without; the turn CNN uses ``("rot180",)`` (:class:`TurnCNNConfig`).
     seed : int
     """
 
@@ -243,6 +243,7 @@ class CNNModel(Model):
             metrics["val"].update(loss=best_loss, best_epoch=int(np.argmin([h.get("val_loss", np.inf)
                                                                             for h in history]) + 1))
         self.card = self._make_card(split, metrics, calibration, history, time.perf_counter() - t0)
+        self._add_planning(split)
         return self
 
     def _fold(self, temperature: float, bias: float, patches: np.ndarray, margin: np.ndarray) -> float:
@@ -282,9 +283,16 @@ class TurnCNNConfig(CNNConfig):
     """:class:`CNNConfig` with defaults for the small turn-in-place datasets (one sample per run).
 
     A turn dataset has one sample per run (2,947 at the paper profile), so the defaults use all
-    of them and their symmetries: class weights instead of the balanced view (which would drop
-    half the samples), and the patch mirrored and rotated by 180 degrees at random
-    (:data:`AUGMENTATIONS`). Measured at the paper profile on the datasets of the previous physics
+    of them and the symmetry that keeps a turn's direction: class weights instead of the balanced
+    view (which would drop half the samples), and the patch rotated by 180 degrees at random
+    (:data:`AUGMENTATIONS`). The patches come in the frame of a counter-clockwise turn (clockwise
+    turns mirrored, :meth:`~travlib.sim.dataset.Dataset.model_patches`), so the model learns one
+    direction from both; the mirror augmentation of the models before would swap the direction
+    and teach it that both are the same (they are not: from the same pose the two directions
+    agree on 72 % of 360 poses, ``benchmarks/turn_mirror.py``).
+
+    Before the directions were told apart, measured at the paper profile on the datasets of the
+    previous physics
     settings (synthetic-evaluation / Quarry AUC on the natural mix): balanced view, no
     augmentation, patience 6 0.633 / 0.539; class weights
     0.753 / 0.554; class weights and both symmetries 0.777 / 0.578 (a random forest on the patch
@@ -296,7 +304,7 @@ class TurnCNNConfig(CNNConfig):
     max_epochs: int = 40
     patience: int = 12
     split: SplitConfig = field(default_factory=lambda: SplitConfig(balance="weights"))
-    augment: tuple = ("mirror", "rot180")
+    augment: tuple = ("rot180",)
 
 
 @register_kind

@@ -77,7 +77,8 @@ class SplitConfig:
 class PatchSet:
     """Some samples of some datasets: where their patches are, their labels, groups and weights.
 
-    ``patches(sel)`` gathers float32 patches in batches from the datasets' float16 memmaps.
+    ``patches(sel)`` gathers float32 patches in batches from the datasets' float16 memmaps, in the frame of
+    their label (:meth:`~travlib.sim.dataset.Dataset.model_patches`: clockwise turns mirrored).
     """
 
     def __init__(self, datasets, ds_index: np.ndarray, rows: np.ndarray, weights: np.ndarray | None = None):
@@ -137,7 +138,7 @@ class PatchSet:
             where = np.flatnonzero(dsi == i)
             if len(where):
                 order = np.argsort(rows[where], kind="stable")  # ascending rows: sequential memmap reads
-                out[where[order]] = ds.patches[rows[where][order]]
+                out[where[order]] = ds.model_patches(rows[where][order])
         return out
 
 

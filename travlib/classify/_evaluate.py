@@ -37,7 +37,8 @@ TABLE_I_DATASETS = tuple(PAPER_TABLE_I)
 
 
 def predict_dataset(model: Model, ds, indices=None, batch_size: int = 8192, raw: bool = False):
-    """P(positive) of ``ds``'s samples ``indices`` (default: all), read from its memmap in batches.
+    """P(positive) of ``ds``'s samples ``indices`` (default: all), read from its memmap in batches, in the
+    frame of their label (:meth:`~travlib.sim.dataset.Dataset.model_patches`).
 
     With ``raw``, ``(raw_proba, predict_proba)`` from one pass (:meth:`~travlib.classify.Model.proba_pair`).
     """
@@ -45,7 +46,7 @@ def predict_dataset(model: Model, ds, indices=None, batch_size: int = 8192, raw:
     idx = np.arange(len(ds)) if indices is None else np.asarray(indices)
     before, out = np.empty(len(idx), dtype=np.float64), np.empty(len(idx), dtype=np.float64)
     for a in range(0, len(idx), batch_size):
-        x = np.asarray(ds.patches[idx[a:a + batch_size]], dtype=np.float32)
+        x = ds.model_patches(idx[a:a + batch_size])
         if raw:
             before[a:a + batch_size], out[a:a + batch_size] = model.proba_pair(x)
         else:

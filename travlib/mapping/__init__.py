@@ -28,11 +28,21 @@ and heading (:mod:`travlib.mapping._engine`), with the same result as evaluating
 each patch (tested within 1e-4). A CNN that is not offset invariant, or a model
 without a network, is evaluated patch by patch at the same poses (slower).
 
-Turnability: ``turn_prob_oriented[k]`` is the turnability model's P(turning in
-place by 45 degrees succeeds) for the robot at the cell's pose facing
-``turn_yaw_rad[k]`` (the planner's 8 headings; the paper applies the classifier
-to the patch oriented along the graph node), and ``turn_prob`` its mean over
-those headings (NaN if any is unknown).
+Planning semantics: ``move_prob[k, r, c]`` is the same model's output mapped by its card's
+``planning`` entry: P that a planned move succeeds, for a robot that arrives at the pose driving
+or at rest after a turn (:mod:`travlib.classify._planning`); the planner multiplies it.
+
+Turnability: ``turn_prob_ccw[k]`` and ``turn_prob_cw[k]`` are the turnability model's P(turning
+in place by 45 degrees counter-clockwise / clockwise succeeds) for the robot at the cell's pose
+facing ``turn_yaw_rad[k]`` (the planner's 8 headings; the paper applies the classifier to the
+patch oriented along the graph node). A model in the counter-clockwise frame (card
+``turn_frame``) gives the clockwise one from the mirrored terrain (:func:`mirrored_turn_map`);
+``turn_prob_oriented`` is their mean and ``turn_prob`` its mean over the headings (NaN if any is
+unknown).
+
+Feasible poses: ``pose_ok[k]`` says whether the robot's body fits the terrain at the cell's
+centre facing ``turn_yaw_rad[k]`` (:func:`feasible_poses`: a wall or a step under the footprint,
+a wheel on a wall); the planner keeps only feasible poses.
 
 Map file
 --------
@@ -57,12 +67,14 @@ from ._cost import (
     training_cost,
 )
 from ._dense import MappingError
-from ._map import dense_map, load_traversability_map, oriented_maps
+from ._feasible import FeasibilityConfig, body_intrusion_m, feasible_poses
+from ._map import dense_map, load_traversability_map, mirrored_turn_map, oriented_maps
 from ._plot import plot_traversability
 from ._real import binned_mean, dataset_agreement, directional_slope, real_map, roughness, turn_prob_at
 
-__all__ = ["binned_mean", "cell_poses", "dataset_agreement", "dataset_costs", "dense_map",
-           "directional_slope", "load_traversability_map", "MappingError", "oriented_maps",
+__all__ = ["binned_mean", "body_intrusion_m", "cell_poses", "dataset_agreement", "dataset_costs", "dense_map",
+           "directional_slope", "FeasibilityConfig", "feasible_poses", "load_traversability_map",
+           "MappingError", "mirrored_turn_map", "oriented_maps",
            "PAPER_COSTS", "plot_traversability", "real_map", "roughness", "simulate_m2_seconds",
            "time_inference", "time_simulation", "time_terrains", "time_training_steps", "training_cost",
            "TraversabilityMap", "turn_prob_at"]

@@ -7,6 +7,7 @@ import time
 
 import numpy as np
 
+from ..classify import move_proba
 from ..heightmap import Heightmap
 from ..travmap import TraversabilityMap, read_map
 from ._dense import (
@@ -19,6 +20,7 @@ from ._dense import (
     resolve_model,
     shared_maps,
 )
+from ._feasible import feasible_poses
 from ._poses import heading_yaws, lattice_yaws
 
 #: Headings of the turnability map: the planner's 8 (every 45 degrees).
@@ -45,6 +47,26 @@ def oriented_maps(heightmap: Heightmap, model, orientations: int, x_m, y_m, *, m
                            scheduler=scheduler, threads=threads, progress=progress, desc=desc), how
     prob = per_patch_maps(heightmap, model, orientations, x_m, y_m, pixel_m, progress=progress, desc=desc)
     return prob, how
+
+
+def mirrored_turn_map(heightmap: Heightmap, turn_model, orientations: int, x_m, y_m, **kwargs) -> np.ndarray:
+    """``(Kt, R, C)`` P(a clockwise turn succeeds) of a turn model that predicts counter-clockwise turns.
+
+    A clockwise turn at ``(x, y)`` facing ``yaw`` is a counter-clockwise turn on the terrain
+    mirrored across ``y = H / 2`` (rows reversed) at ``(x, H - y)`` facing ``-yaw``
+    (:meth:`~travlib.sim.dataset.Dataset.model_patches`): the model runs on the mirrored heightmap
+    at the mirrored cells, and heading ``k`` reads the mirrored map's heading ``-k``. The patch is
+    sampled on the mirrored map's own lattice, so its pose may differ from the exact mirror by
+    up to one patch pixel (0.02 m).
+    """
+    height = heightmap.heights_m.shape[0] * heightmap.resolution_m
+    mirror = Heightmap(np.ascontiguousarray(heightmap.heights_m[::-1]), heightmap.resolution_m,
+                       name=f"{heightmap.name}-mirrored")
+    y_mirror = height - np.asarray(y_m, dtype=np.float64)[::-1]
+    kwargs.setdefault("desc", "turnability (clockwise)")
+    ccw, _ = oriented_maps(mirror, turn_model, orientations, x_m, y_mirror, **kwargs)
+    back = (-np.arange(orientations)) % orientations
+    return np.ascontiguousarray(ccw[back][:, ::-1, :])
 
 
 def _card(model) -> dict | None:
@@ -111,17 +133,24 @@ def dense_map(heightmap: Heightmap, model=None, turn_model=None, orientations: i
                            f"{heightmap.height_m:g} m, {heightmap.known_fraction:.0%} known) has a fully "
                            f"known {model.patch.side_m:g} m patch: nothing to map")
     turn = None if turn_model is False else resolve_model(turn_model, "turn-cnn")
+    blank = np.full((kt, len(y_m), len(x_m)), np.nan, np.float32)
+    turn_ccw = turn_cw = blank
     if turn is not None:
         if not np.isclose(float(turn.patch.pixel_m), float(model.patch.pixel_m)):
             raise MappingError(f"the turnability model reads {turn.patch.pixel_m:g} m pixels, the "
                                f"traversability model {model.patch.pixel_m:g} m")
-        turn_oriented, _ = oriented_maps(heightmap, turn, kt, x_m, y_m, method=method, tile_px=tile_px,
-                                         scheduler=scheduler, threads=threads, progress=progress,
-                                         desc="turnability")
-        turn_prob = turn_oriented.mean(axis=0).astype(np.float32)
-    else:
-        turn_oriented = np.full((kt, len(y_m), len(x_m)), np.nan, np.float32)
-        turn_prob = turn_oriented[0].copy()
+        turn_ccw, _ = oriented_maps(heightmap, turn, kt, x_m, y_m, method=method, tile_px=tile_px,
+                                    scheduler=scheduler, threads=threads, progress=progress,
+                                    desc="turnability")
+        turn_cw = turn_ccw
+        if (getattr(turn, "card", None) or {}).get("turn_frame") == "ccw":
+            turn_cw = mirrored_turn_map(heightmap, turn, kt, x_m, y_m, method=method, tile_px=tile_px,
+                                        scheduler=scheduler, threads=threads, progress=progress)
+    turn_oriented = (0.5 * (turn_ccw + turn_cw)).astype(np.float32)
+    turn_prob = turn_oriented.mean(axis=0).astype(np.float32)
+    move = move_proba(model, prob).astype(np.float32)
+    pose_ok = np.stack([feasible_poses(heightmap, *np.meshgrid(x_m, y_m), yaw, model.robot)
+                        for yaw in heading_yaws(kt)])
     seconds = time.perf_counter() - t0
     from ..cache import library_version
 
@@ -130,10 +159,21 @@ def dense_map(heightmap: Heightmap, model=None, turn_model=None, orientations: i
             "stride_m": float(stride_m), "method": how, "tile_px": int(tile_px),
             "seconds": round(seconds, 4), "seconds_traversability": round(seconds_trav, 4),
             "pose_rule": "nearest half-point of the heading's lattice (travlib.mapping._poses)",
-            "turn_rule": f"turn_prob = mean of turn_prob_oriented over {kt} headings",
+            "turn_rule": f"turn_prob = mean of turn_prob_oriented over {kt} headings; turn_prob_oriented = "
+                         "mean of turn_prob_ccw and turn_prob_cw",
+            "turn_directions": "ccw: the turn model on the patch; cw: on the mirrored patch (the model's "
+                               "turn_frame is ccw)" if turn_cw is not turn_ccw else
+                               "the turn model does not tell the directions apart: "
+                               "turn_prob_cw = turn_prob_ccw",
+            "move_rule": "move_prob = the model's planning map (card 'planning') of prob" if
+                         (getattr(model, "card", None) or {}).get("planning") else "move_prob = prob (the "
+                         "model's card has no planning map)",
+            "pose_rule_feasible": "pose_ok: travlib.mapping.feasible_poses at the cell centre, robot "
+                                  f"{model.robot!r}",
             "travlib_version": library_version()}
     return TraversabilityMap(prob=prob, yaw_rad=heading_yaws(k), x_m=x_m, y_m=y_m, turn_prob=turn_prob,
                              cards={"model": _card(model), "turn_model": _card(turn)},
                              lattice_yaw_rad=lattice_yaws(k), pixel_m=float(model.patch.pixel_m),
                              turn_prob_oriented=turn_oriented, turn_yaw_rad=heading_yaws(kt),
-                             turn_lattice_yaw_rad=lattice_yaws(kt), meta=meta)
+                             turn_lattice_yaw_rad=lattice_yaws(kt), meta=meta, move_prob=move,
+                             turn_prob_ccw=turn_ccw, turn_prob_cw=turn_cw, pose_ok=pose_ok)

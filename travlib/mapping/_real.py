@@ -76,12 +76,20 @@ def real_map(name: str, orientations: int = 32, stride_m: float = 0.1, *, model=
     return load_traversability_map(folder / "map.npz"), hm
 
 
-def turn_prob_at(tmap: TraversabilityMap, x_m, y_m, yaw_rad) -> np.ndarray:
-    """P(turnable) of the cell containing ``(x, y)`` facing the nearest turn heading (NaN outside)."""
+def turn_prob_at(tmap: TraversabilityMap, x_m, y_m, yaw_rad, clockwise=None) -> np.ndarray:
+    """P(turnable) of the cell containing ``(x, y)`` facing the nearest turn heading (NaN outside).
+
+    ``clockwise`` (bool per point, or one bool) picks ``turn_prob_cw`` over ``turn_prob_ccw`` where the
+    map has them; ``None``: the direction-averaged ``turn_prob_oriented``.
+    """
     r, c, inside = tmap.cell_index(x_m, y_m)
     kt = len(tmap.turn_yaw_rad)
     k = np.round(np.mod(np.asarray(yaw_rad, float), 2 * np.pi) / (2 * np.pi / kt)).astype(np.int64) % kt
-    return np.where(inside, tmap.turn_prob_oriented[k, r, c].astype(np.float64), np.nan)
+    p = tmap.turn_prob_oriented[k, r, c].astype(np.float64)
+    if clockwise is not None and tmap.turn_prob_ccw is not None and tmap.turn_prob_cw is not None:
+        cw = np.broadcast_to(np.asarray(clockwise, dtype=bool), p.shape)
+        p = np.where(cw, tmap.turn_prob_cw[k, r, c], tmap.turn_prob_ccw[k, r, c]).astype(np.float64)
+    return np.where(inside, p, np.nan)
 
 
 def dataset_agreement(tmap: TraversabilityMap, ds, model=None, balanced: bool = False, n_boot: int = 200,
@@ -104,9 +112,9 @@ def dataset_agreement(tmap: TraversabilityMap, ds, model=None, balanced: bool = 
     idx = ds.indices(balanced=balanced)
     s = ds.samples.iloc[idx]
     x, y, yaw = s.x_m.to_numpy(), s.y_m.to_numpy(), s.yaw_rad.to_numpy()
-    p_map = turn_prob_at(tmap, x, y, yaw) if turn else tmap.prob_at(x, y, yaw)
+    p_map = turn_prob_at(tmap, x, y, yaw, ds.mirrored[idx]) if turn else tmap.prob_at(x, y, yaw)
     model = resolve_model(model, "turn-cnn" if turn else "cnn")
-    p_patch = model.predict_proba(ds.patches[idx]) if len(idx) else np.empty(0)
+    p_patch = model.predict_proba(ds.model_patches(idx)) if len(idx) else np.empty(0)
     out = s[["run_id", "x_m", "y_m", "yaw_rad"]].copy()
     out["label"] = ds.labels[idx]
     out["p_map"] = p_map

@@ -7,11 +7,18 @@
 Every output is checked for writability before the (long) computation and
 written atomically, so a failure leaves no partial file. With ``--json`` one
 line ``{"cells", "orientations", "known_fraction", "seconds", "ms_per_m2",
-"out", "method", "turn"}`` is printed: ``cells`` = rows x columns,
+"out", "method", "turn", "turn_directions", "move_prob", "feasible_fraction"}`` is printed:
+``cells`` = rows x columns,
 ``known_fraction`` = cells known in every heading, ``seconds`` = the whole map
 (traversability and turnability), ``ms_per_m2`` = that time per square metre of
 the grid (``cells x stride^2``; benchmarks/dense_maps.py reports per square
-metre of evaluated patches instead).
+metre of evaluated patches instead), ``turn_directions`` = ``"ccw+cw"`` when the
+turnability model tells the directions apart (``turn_prob_ccw`` from the patch, ``turn_prob_cw``
+from the mirrored patch), ``"same"`` when it does not (both keys hold one array), ``null`` without
+turnability; ``move_prob`` = ``"planning"`` when the map's move probabilities have planning
+semantics (the model card's ``planning`` map), ``"prob"`` when they are the paper's per-patch P;
+``feasible_fraction`` = the fraction of known cells and turn headings where the robot's body fits
+(``pose_ok``). The ``.npz`` has the same keys (:mod:`travlib.travmap`).
 """
 
 from __future__ import annotations
@@ -84,7 +91,12 @@ def _cmd_map(args: argparse.Namespace) -> int:
             "known_fraction": round(tmap.known_fraction, 4), "seconds": round(seconds, 3),
             "ms_per_m2": round(1e3 * seconds / area_m2, 3), "out": str(args.out),
             "method": tmap.meta["method"],
-            "turn": tmap.cards["turn_model"] is not None}
+            "turn": tmap.cards["turn_model"] is not None,
+            "turn_directions": None if tmap.cards["turn_model"] is None else
+            ("ccw+cw" if tmap.cards["turn_model"].get("turn_frame") == "ccw" else "same"),
+            "move_prob": "planning" if (tmap.cards["model"] or {}).get("planning") else "prob",
+            "feasible_fraction": (round(float(tmap.pose_ok[:, tmap.known].mean()), 4)
+                                  if tmap.known.any() else 0.0)}
     if args.json:
         print(json.dumps(info))
     else:

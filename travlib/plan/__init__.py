@@ -20,8 +20,12 @@ Checking plans in simulation (:mod:`travlib.plan._check`: drawing ``_draw``, exe
 analysis ``_analyse``; path following ``_follow``)
     :class:`CheckConfig`, :func:`check_plans` (cached), :func:`draw_plans`,
     :func:`run_plans`, :class:`PlanCheck`, :func:`arrival_calibration`, :func:`calibration_summary`,
+    :func:`winners_curse` (the planner's edges against unchosen edges of the same prediction),
     :func:`wilson_interval` (of :mod:`travlib.metrics`), :class:`FollowConfig`, :class:`PathFollower`,
     :func:`log_checks` (Rerun recording), :func:`is_turn`.
+Probes (:mod:`travlib.plan._probes`)
+    :func:`probe_scenes`, :func:`planning_probes`: flat ground, the rear against a wall, a gap in
+    a wall (what the planner's probabilities must get right).
 Plots (:mod:`travlib.plan._plot`)
     :func:`plot_paths`, :func:`plot_tradeoff`, :func:`plot_reachability`,
     :func:`plot_calibration`, :func:`plot_edge_calibration`, :func:`plot_graph_window`.
@@ -37,7 +41,8 @@ from .._lazy import lazy_face
 # Names are imported on first use (PEP 562): ``travlib --help`` (which imports
 # ``travlib.plan.cli``) needs none of them, nor numba, pandas or pybullet.
 _EXPORTS = {
-    "._analyse": ("PlanCheck", "arrival_calibration", "calibration_summary"),
+    "._analyse": ("LENGTH_BANDS_M", "PlanCheck", "arrival_calibration", "calibration_summary",
+                  "winners_curse"),
     "._check": ("check_plans",),
     "._check_config": ("CheckConfig",),
     "._draw": ("draw_plans",),
@@ -49,6 +54,7 @@ _EXPORTS = {
               "paths_table", "plan", "reachability", "select_paths", "shortest_path"),
     "._plot": ("plot_calibration", "plot_edge_calibration", "plot_graph_window", "plot_paths",
               "plot_reachability", "plot_tradeoff"),
+    "._probes": ("WALL_HEIGHT_M", "planning_probes", "probe_scenes"),
     "._rerun": ("log_checks",),
     "..metrics": ("wilson_interval",),
 }

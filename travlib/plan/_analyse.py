@@ -14,7 +14,10 @@ import pandas as pd
 from ..metrics import reliability_curve, wilson_interval
 from ._graph import is_turn
 
-__all__ = ["PlanCheck", "arrival_calibration", "calibration_summary"]
+__all__ = ["LENGTH_BANDS_M", "PlanCheck", "arrival_calibration", "calibration_summary", "winners_curse"]
+
+#: Length bands of the plan check's per-length table [m] (issue 18: under 10, 10 to 20, over 20).
+LENGTH_BANDS_M = (0.0, 10.0, 20.0, math.inf)
 
 
 def arrival_calibration(predicted, observed, bins: int = 10, min_count: int = 20,
@@ -52,6 +55,41 @@ def calibration_summary(table: pd.DataFrame) -> dict:
     return {"bins_judged": len(judged), "bins_within": int(judged["within"].sum()), "largest_gap": gap}
 
 
+def winners_curse(chosen_p, chosen_ok, random_p, random_ok, bins: int = 10,
+                  min_count: int = 20) -> pd.DataFrame:
+    """The edges a planner chose against edges of the same predicted probability that nobody chose.
+
+    ``chosen_p, chosen_ok``: predicted probability and outcome of the edges executed plans
+    attempted (:meth:`PlanCheck.edge_outcomes`); ``random_p, random_ok``: the same for edges drawn
+    without looking at their probability (the arrival samples of simulated runs on the same map,
+    looked up in it). A planner that picks, among many edges, those the map rates highest also
+    picks those it *over*-rates: then its edges succeed less often than random edges of the same
+    prediction (the winner's curse). One row per bin of the predicted probability with at least
+    ``min_count`` edges of either kind: counts, mean predictions and observed rates of both, and
+    ``curse`` = random observed - chosen observed (positive: the planner's edges do worse).
+    """
+    edges = np.linspace(0.0, 1.0, bins + 1)
+    rows = []
+    for name, p, ok in (("chosen", chosen_p, chosen_ok), ("random", random_p, random_ok)):
+        p = np.asarray(p, dtype=np.float64)
+        ok = np.asarray(ok, dtype=bool)
+        keep = np.isfinite(p)
+        b = np.clip(np.digitize(p[keep], edges[1:-1]), 0, bins - 1)
+        for i in range(bins):
+            m = b == i
+            rows.append({"bin_low": edges[i], "bin_high": edges[i + 1], "who": name, "edges": int(m.sum()),
+                         "mean_predicted": float(p[keep][m].mean()) if m.any() else math.nan,
+                         "observed": float(ok[keep][m].mean()) if m.any() else math.nan})
+    long = pd.DataFrame(rows)
+    wide = long.pivot_table(index=["bin_low", "bin_high"], columns="who",
+                            values=["edges", "mean_predicted", "observed"], aggfunc="first")
+    wide.columns = [f"{who} {what}" for what, who in wide.columns]
+    wide = wide.reset_index()
+    judged = (wide["chosen edges"] >= min_count) & (wide["random edges"] >= min_count)
+    wide["curse"] = np.where(judged, wide["random observed"] - wide["chosen observed"], np.nan)
+    return wide[(wide["chosen edges"] > 0) | (wide["random edges"] > 0)].reset_index(drop=True)
+
+
 @dataclass(frozen=True, eq=False)
 class PlanCheck:
     """The executed plans of :func:`check_plans` (one row per path in ``results``)."""
@@ -71,6 +109,25 @@ class PlanCheck:
         p = (self.recalibrated_predictions().reindex(v["check_id"]).to_numpy() if predictor == "recalibrated"
              else v[predictor])
         return arrival_calibration(p, v["arrived"], **kw)
+
+    def arrival_ece(self, bins: int = 10) -> float:
+        """Expected calibration error of the path probabilities against the arrivals (equal-width bins)."""
+        from ..metrics import expected_calibration_error
+
+        v = self.valid
+        return float(expected_calibration_error(v["arrived"].to_numpy(bool), v["predicted"].to_numpy(float),
+                                                n_bins=bins)) if len(v) else math.nan
+
+    def calibration_by_length(self, bands_m=LENGTH_BANDS_M, **kw) -> pd.DataFrame:
+        """:meth:`calibration` per band of planned length (``length_band`` column; empty bands omitted)."""
+        v = self.valid
+        parts = []
+        for lo, hi in zip(bands_m[:-1], bands_m[1:], strict=True):
+            m = (v["length_m"] >= lo) & (v["length_m"] < hi)
+            if m.any():
+                t = arrival_calibration(v.loc[m, "predicted"], v.loc[m, "arrived"], **kw)
+                parts.append(t[t["paths"] > 0].assign(length_band=f"{lo:g}-{hi:g} m"))
+        return pd.concat(parts, ignore_index=True) if parts else pd.DataFrame()
 
     def edge_outcomes(self) -> pd.DataFrame:
         """Every attempted edge: ``check_id, edge, kind ("move"/"turn"), probability, succeeded``.

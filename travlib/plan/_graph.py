@@ -10,21 +10,30 @@ map's first cell centre ``(x_m[0], y_m[0])``, and :data:`HEADINGS` = 8 headings
 and sits at ``x = x0 + ix * spacing_m``, ``y = y0 + iy * spacing_m``. Every node reads
 the map at its *nearest map cell*; heading ``h`` uses the map's heading ``k = h * K / 8``
 (``yaw_rad[k] = h * pi / 4``).
-A node exists when the map's probability there is known (not NaN).
+A node exists when the map's probability there is known (not NaN) and, if the map says, the pose
+is feasible (below).
 
 Edges (at most three out of each node)
 --------------------------------------
 ``move``
     to the spatial neighbour along the heading, same heading: ``(ix + dx_h, iy + dy_h)``
     with ``(dx_h, dy_h)`` the heading's unit step on the grid (diagonals for odd ``h``);
-    length ``spacing_m`` or ``spacing_m * sqrt(2)``; probability
-    ``prob[k_h]`` of the patch centred at the *source* pose, oriented along the edge.
+    length ``spacing_m`` or ``spacing_m * sqrt(2)``; probability of the patch centred at the
+    *source* pose, oriented along the edge: the map's ``move_prob[k_h]`` (planning semantics:
+    the robot arrives driving or at rest after a turn, :mod:`travlib.classify._planning`) when
+    the map has it, else the paper's per-patch ``prob[k_h]``.
 ``turn_ccw``, ``turn_cw``
     rotation in place by +45 or -45 degrees; length 0; probability of the turnability
-    classifier (the robot turns by at least 45 degrees) for the patch centred at the
-    pose and oriented along its heading: ``turn_prob_oriented[h * Kt / 8]`` when the map
-    has it (:class:`travlib.mapping.TraversabilityMap`), else the heading-averaged
-    ``turn_prob`` of the cell.
+    classifier (the robot turns by at least 45 degrees in that direction) for the patch
+    centred at the pose and oriented along its heading: ``turn_prob_ccw[h * Kt / 8]`` and
+    ``turn_prob_cw[h * Kt / 8]`` when the map has them, else ``turn_prob_oriented`` for both
+    directions, else the heading-averaged ``turn_prob`` of the cell.
+
+Feasible poses
+--------------
+When the map has ``pose_ok`` (:func:`travlib.mapping.feasible_poses`: the robot's footprint at
+that pose rests on its wheels, no terrain above its belly, no wheel on a wall), a node whose
+nearest cell and heading is not feasible does not exist, whatever its patch ahead says.
 
 An edge exists when both of its nodes exist and its probability is known and
 positive (``p = 0`` would cost ``-log p = inf``). Probabilities are clipped to 1.
@@ -149,30 +158,48 @@ class PlanningGraph:
         col = np.clip(np.rint(np.arange(nx) * s / dx).astype(np.int64), 0, len(xa) - 1)
         row = np.clip(np.rint(np.arange(ny) * s / dy).astype(np.int64), 0, len(ya) - 1)
         ks = np.arange(HEADINGS) * (k_all // HEADINGS)
-        move_p = prob[np.ix_(ks, row, col)].astype(np.float64)              # (8, ny, nx)
-        oriented = tmap.turn_prob_oriented
-        if oriented is not None and np.ndim(oriented) == 3 and len(oriented) % HEADINGS == 0 \
-                and np.shape(oriented)[1:] == turn.shape:
-            kt = np.arange(HEADINGS) * (len(oriented) // HEADINGS)
-            turn_p = np.asarray(oriented)[np.ix_(kt, row, col)].astype(np.float64)   # (8, ny, nx)
-        else:
-            turn_p = turn[np.ix_(row, col)].astype(np.float64)                       # (ny, nx)
+        planning = getattr(tmap, "move_prob", None)
+        source = prob if planning is None else np.asarray(planning)
+        move_p = source[np.ix_(ks, row, col)].astype(np.float64)            # (8, ny, nx)
+
+        def per_heading(a):
+            """``a (Kt, R, C)`` at the 8 headings and the nodes' cells, or None."""
+            if a is None or np.ndim(a) != 3 or len(a) % HEADINGS or np.shape(a)[1:] != turn.shape:
+                return None
+            kt = np.arange(HEADINGS) * (len(a) // HEADINGS)
+            return np.asarray(a)[np.ix_(kt, row, col)]
+
+        ccw = per_heading(getattr(tmap, "turn_prob_ccw", None))
+        cw = per_heading(getattr(tmap, "turn_prob_cw", None))
+        if ccw is None or cw is None:
+            ccw = per_heading(tmap.turn_prob_oriented)
+            cw = None
+        turn_p = turn[np.ix_(row, col)] if ccw is None else ccw
+        feasible = per_heading(getattr(tmap, "pose_ok", None))
+        if feasible is not None:
+            move_p = np.where(feasible.astype(bool), move_p, np.nan)
         extent = (x0 - dx / 2, float(xa[-1]) + dx / 2, y0 - dy / 2, float(ya[-1]) + dy / 2)
-        return cls.from_probabilities(move_p, turn_p, x0, y0, s, extent)
+        return cls.from_probabilities(move_p, turn_p.astype(np.float64), x0, y0, s, extent,
+                                      turn_prob_cw=None if cw is None else cw.astype(np.float64))
 
     @classmethod
     def from_probabilities(cls, move_prob: np.ndarray, turn_prob: np.ndarray, x0_m: float = 0.0,
                            y0_m: float = 0.0, spacing_m: float = 0.18,
-                           map_extent_m: tuple[float, float, float, float] | None = None) -> PlanningGraph:
+                           map_extent_m: tuple[float, float, float, float] | None = None, *,
+                           turn_prob_cw: np.ndarray | None = None) -> PlanningGraph:
         """The graph from per-node probabilities: ``move_prob (8, ny, nx)`` (heading ``h`` at node
         ``(iy, ix)``; NaN = the node does not exist) and ``turn_prob``, ``(ny, nx)`` or per
-        heading ``(8, ny, nx)`` (the rotations out of node ``(h, iy, ix)``)."""
+        heading ``(8, ny, nx)`` (the rotations out of node ``(h, iy, ix)``): both directions, or
+        the counter-clockwise one when ``turn_prob_cw`` (same shapes) gives the clockwise one."""
         move_p = np.asarray(move_prob, dtype=np.float64)
         turn_p = np.asarray(turn_prob, dtype=np.float64)
-        if move_p.ndim != 3 or move_p.shape[0] != HEADINGS or turn_p.shape[-2:] != move_p.shape[1:]:
+        turn_cw = turn_p if turn_prob_cw is None else np.asarray(turn_prob_cw, dtype=np.float64)
+        if move_p.ndim != 3 or move_p.shape[0] != HEADINGS or turn_p.shape[-2:] != move_p.shape[1:] \
+                or turn_cw.shape[-2:] != move_p.shape[1:]:
             raise TravlibError(f"need move_prob (8, ny, nx) and turn_prob (ny, nx) or (8, ny, nx), got "
-                               f"{move_p.shape} and {turn_p.shape}")
+                               f"{move_p.shape} and {turn_p.shape} / {turn_cw.shape}")
         turn_p = np.broadcast_to(turn_p, move_p.shape)
+        turn_cw = np.broadcast_to(turn_cw, move_p.shape)
         _, ny, nx = move_p.shape
         ok = np.isfinite(move_p)
         h, iy, ix = np.meshgrid(np.arange(HEADINGS), np.arange(ny), np.arange(nx), indexing="ij")
@@ -196,13 +223,13 @@ class PlanningGraph:
         c2[index[m], MOVE] = ticks[m]
         eprob[index[m], MOVE] = np.minimum(move_p[m], 1.0)
 
-        tt = cost_ticks(turn_p)
-        for slot, dh in ((TURN_CCW, 1), (TURN_CW, -1)):
+        for slot, dh, tp in ((TURN_CCW, 1, turn_p), (TURN_CW, -1, turn_cw)):
+            tt = cost_ticks(tp)
             h2 = (h + dh) % HEADINGS
             m = ok & ok[h2, iy, ix] & (tt >= 0)
             succ[index[m], slot] = ((iy * nx + ix) * HEADINGS + h2)[m]
             c2[index[m], slot] = tt[m]
-            eprob[index[m], slot] = np.minimum(turn_p[m], 1.0)
+            eprob[index[m], slot] = np.minimum(tp[m], 1.0)
         if map_extent_m is None:
             map_extent_m = (x0_m - spacing_m / 2, x0_m + (nx - 0.5) * spacing_m,
                             y0_m - spacing_m / 2, y0_m + (ny - 0.5) * spacing_m)

@@ -61,6 +61,28 @@ class Dataset:
         """Boolean labels (traversable or turnable), one per sample."""
         return self.samples["label"].to_numpy(dtype=bool)
 
+    @property
+    def mirrored(self) -> np.ndarray:
+        """Whether each sample's patch is read mirrored (:meth:`model_patches`): the clockwise turns."""
+        if "mode" not in self.samples:
+            return np.zeros(len(self.samples), dtype=bool)
+        return self.samples["mode"].to_numpy() == "turn_cw"
+
+    def model_patches(self, idx) -> np.ndarray:
+        """float32 patches ``(len(idx), m, m)`` of samples ``idx`` in the frame of their label: as stored,
+        except that a clockwise turn's patch is mirrored across the robot's heading (rows flipped), so
+        that every turn sample reads as a counter-clockwise turn. The robot is left-right symmetric
+        (``benchmarks/turn_mirror.py``: a clockwise turn on the mirrored terrain gives the
+        counter-clockwise label as often as a redraw of the ground texture does), so a clockwise turn
+        is a counter-clockwise turn on the mirrored terrain; turn models learn the counter-clockwise
+        turn and read a clockwise one from the mirrored patch."""
+        idx = np.asarray(idx, dtype=np.int64)
+        out = np.asarray(self.patches[idx], dtype=np.float32)
+        flip = self.mirrored[idx]
+        if flip.any():
+            out[flip] = out[flip, ::-1, :]
+        return out
+
     def balanced_indices(self, seed: int | np.random.Generator | None = None) -> np.ndarray:
         """Sample indices of the class-balanced view: every sample of the minority class and as
         many of the majority class, drawn without replacement; sorted (patch order).

@@ -206,7 +206,7 @@ def dataset_spec(kind: str, profile=None, **changes) -> DatasetSpec:
     kind : str
         ``training``, ``evaluation``, a real dataset (``quarry``, ``sullens``, ``gravelpit``,
         ``eth_asl``, ``slope``, ``bars``), or one of these with ``_turn`` (turn in place,
-        ``profile.turn_runs`` runs).
+        ``profile.turn_runs`` runs for ``training_turn``, ``profile.turn_eval_runs`` for the others).
     profile : travlib.profiles.Profile, optional
         Sizes: ``training_samples`` / ``training_terrains``, ``evaluation_samples`` /
         ``evaluation_terrains``, ``real_samples`` (the largest real dataset; the others in
@@ -229,7 +229,8 @@ def dataset_spec(kind: str, profile=None, **changes) -> DatasetSpec:
     else:
         kw.update(target_samples=max(1, round(p.real_samples * PAPER_REAL_SAMPLES[base] / 100_000)))
     if kind.endswith("_turn"):
-        kw.update(mode="turn", n_runs=p.turn_runs, target_samples=None)
+        kw.update(mode="turn", n_runs=p.turn_runs if base == "training" else p.turn_eval_runs,
+                  target_samples=None)
     kw.update(changes)
     if "n_runs" in changes and "target_samples" not in changes:
         kw["target_samples"] = None

@@ -1,0 +1,63 @@
+"""Planning semantics: arrival samples, the monotone map to the move probability, turn patches' frame."""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from travlib.classify import apply_planning_calibration, arrival_mask, move_proba
+from travlib.classify._planning import fit_planning_calibration, planning_card
+from travlib.errors import ModelError
+
+
+def samples(progress_by_run: dict) -> pd.DataFrame:
+    rows = [{"run_id": r, "pose_index": i, "progress_m": p} for r, ps in progress_by_run.items()
+            for i, p in enumerate(ps)]
+    return pd.DataFrame(rows)
+
+
+def test_arrivals_are_run_starts_and_poses_after_a_driven_second():
+    # lag 2 samples (T = 1 s at 2 Hz); run 0 drives, then stops; run 1 is stuck from the start
+    s = samples({0: [0.2, 0.2, 0.2, 0.05, 0.0, 0.0, 0.0], 1: [0.0, 0.0, 0.0, 0.0]})
+    got = arrival_mask(s, horizon_s=1.0, threshold_m=0.12, sample_rate_hz=2.0)
+    assert got.tolist() == [True, False, True, True, True, False, False, True, False, False, False]
+    shuffled = s.sample(frac=1.0, random_state=0)           # order does not matter
+    assert np.array_equal(arrival_mask(shuffled, 1.0, 0.12, 2.0), got[shuffled.index.to_numpy()])
+    with pytest.raises(ModelError, match="shorter than a sample"):
+        arrival_mask(s, 0.1, 0.12, 2.0)
+
+
+def test_monotone_map_with_laplace_blocks():
+    rng = np.random.default_rng(0)
+    p = rng.random(20_000)
+    y = rng.random(20_000) < np.sqrt(p)                       # the true rate is sqrt(p): above p
+    kp, kq = fit_planning_calibration(p, y)
+    assert np.all(np.diff(kp) > 0) and np.all(np.diff(kq) >= 0)
+    assert 0 < kq[0] and kq[-1] < 1                           # no edge is certain
+    q = apply_planning_calibration({"knots_p": kp, "knots_q": kq}, np.array([0.25, 0.81, np.nan]))
+    assert q[:2] == pytest.approx([0.5, 0.9], abs=0.04) and np.isnan(q[2])
+    card = planning_card(p, y, ["t/a"])
+    assert card["ece_after"] < card["ece_before"] and card["n"] == 20_000 and card["fitted_on"] == ["t/a"]
+    with pytest.raises(ModelError, match="both classes"):
+        fit_planning_calibration(p[:50], y[:50])
+
+
+def test_move_proba_without_a_planning_entry_is_the_probability():
+    class M:
+        card = {}
+    assert move_proba(M(), [0.3, 0.9]).tolist() == [0.3, 0.9]
+    M.card = {"planning": {"knots_p": [0.0, 1.0], "knots_q": [0.5, 0.99]}}
+    assert move_proba(M(), [0.0, 1.0]).tolist() == pytest.approx([0.5, 0.99])
+
+
+def test_turn_patches_read_in_the_frame_of_a_ccw_turn(tmp_path):
+    from travlib.sim.dataset import Dataset
+
+    patches = np.arange(3 * 4 * 4, dtype=np.float16).reshape(3, 4, 4)
+    s = pd.DataFrame({"mode": ["turn_ccw", "turn_cw", "straight"], "label": [True, False, True]})
+    ds = Dataset(tmp_path, {"name": "x"}, s, patches)
+    out = ds.model_patches([0, 1, 2])
+    assert np.array_equal(out[0], patches[0]) and np.array_equal(out[2], patches[2])
+    assert np.array_equal(out[1], patches[1, ::-1, :])       # rows (across the heading) reversed
+    assert ds.mirrored.tolist() == [False, True, False]

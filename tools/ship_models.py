@@ -11,26 +11,29 @@ What it does, for ``cnn`` on the profile's ``training`` dataset, then ``turn-cnn
    profile (seeded; at the paper profile the CNN draws 15,000 samples per epoch for at most
    100 epochs (the profile's ``cnn_epochs``) from the balanced view, with early stopping on the
    balanced view of the held-out terrains; the turn CNN makes full passes, at most 40 epochs,
-   over every sample with class weights and the patch's mirror and 180-degree symmetries, see
-   ``TurnCNNConfig``). A model already in the cache (same config, datasets and training
-   procedure) is loaded instead.
+   over every sample with class weights and the patch's 180-degree symmetry, in the frame of a
+   counter-clockwise turn (clockwise turns mirrored; see ``TurnCNNConfig``)). A model already in
+   the cache (same config, datasets and training procedure) is loaded instead.
 2. Calibration is the config's default, ``"natural"``: a temperature and a bias fitted on every
    sample of the held-out terrains, their classes weighted to the natural class mix of all
    training samples (:mod:`travlib.classify._calibration`), the bias folded into
    ``net.fc2.bias[1]`` so that ``predict_proba == softmax(net(x) / temperature)[:, 1]``. The
    card records the method, ``T``, ``b``, the class mixes and the ECE before and after on the
    natural and the balanced validation view, and the same for every other method.
-3. Scores on ``evaluation`` (``evaluation_turn`` and ``quarry_turn``), written into the card:
+3. The traversability model's card gets its planning map (``card["planning"]``, the move
+   probability of :mod:`travlib.classify._planning`, fitted on the arrival samples of the same
+   held-out terrains).
+4. Scores on ``evaluation`` (``evaluation_turn`` and ``quarry_turn``), written into the card:
    ``metrics.evaluation`` on the balanced view (Table I's protocol; what
    ``benchmarks/train_speed.py`` compares with), ``metrics.evaluation_natural`` on the natural
    class mix (ACC, AUC with bootstrap intervals over runs, ECE), and ``metrics.calibration``
    (mean P against the observed positive fraction and the ECE before and after calibration,
    per dataset and view).
-4. Writes each model and a readable copy of its card (``*.card.json``) and prints one JSON
+5. Writes each model and a readable copy of its card (``*.card.json``) and prints one JSON
    line per model.
 
 Time at the paper profile with the datasets cached, measured on 2 cores: 5 min 40 s for both
-models (the CNN stopped early after 28 epochs, 163 s of training; the rest is inference for the
+models before the turn datasets grew to 20,000 runs (the CNN stopped early after 20 epochs; the rest is inference for the
 validation, the evaluation and the calibration table). Simulating the paper-profile datasets
 when they are not cached takes hours. A model trained on other data (``--training DIR`` ...)
 or at a smaller profile must be marked ``--provisional "why"``: its card then says so.

@@ -33,10 +33,11 @@ What it does, for ``cnn`` on the profile's ``training`` dataset, then ``turn-cnn
    line per model.
 
 Time at the paper profile with the datasets cached, measured on 2 cores: 5 min 40 s for both
-models before the turn datasets grew to 20,000 runs (the CNN stopped early after 20 epochs; the rest is inference for the
-validation, the evaluation and the calibration table). Simulating the paper-profile datasets
-when they are not cached takes hours. A model trained on other data (``--training DIR`` ...)
-or at a smaller profile must be marked ``--provisional "why"``: its card then says so.
+models before the turn datasets grew to 20,000 runs (the CNN stopped early after 20 epochs;
+the rest is inference for the validation, the evaluation and the calibration table).
+Simulating the paper-profile datasets when they are not cached takes hours. A model trained on
+other data (``--training DIR`` ...) or at a smaller profile must be marked ``--provisional
+"why"``: its card then says so.
 """
 
 from __future__ import annotations

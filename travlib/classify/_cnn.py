@@ -289,7 +289,9 @@ class TurnCNNConfig(CNNConfig):
     turns mirrored, :meth:`~travlib.sim.dataset.Dataset.model_patches`), so the model learns one
     direction from both; the mirror augmentation of the models before would swap the direction
     and teach it that both are the same (they are not: from the same pose the two directions
-    agree on 72 % of 360 poses, ``benchmarks/turn_mirror.py``).
+    agree on 72 % of 360 poses, ``benchmarks/turn_mirror.py``). Adam's step is 3e-4: on the
+    paper profile's 20,000 runs, chosen on the validation terrains' AUC (0.802 at its best epoch,
+    12; Adam's default 1e-3 stopped at epoch 4 with 0.789; batches of 128 at 1e-3: 0.791).
 
     Before the directions were told apart, measured at the paper profile on the datasets of the
     previous physics
@@ -303,6 +305,7 @@ class TurnCNNConfig(CNNConfig):
     batch_size: int = 32
     max_epochs: int = 40
     patience: int = 12
+    lr: float | None = 3e-4
     split: SplitConfig = field(default_factory=lambda: SplitConfig(balance="weights"))
     augment: tuple = ("rot180",)
 

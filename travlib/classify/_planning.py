@@ -40,8 +40,8 @@ import numpy as np
 from ..errors import ModelError
 from ..metrics import expected_calibration_error
 
-__all__ = ["PLANNING_METHOD", "apply_planning_calibration", "arrival_flags", "arrival_mask", "fit_planning",
-           "fit_planning_calibration", "move_proba", "planning_card"]
+__all__ = ["PLANNING_METHOD", "apply_planning_calibration", "arrival_flags", "arrival_mask",
+           "dataset_arrivals", "fit_planning", "fit_planning_calibration", "move_proba", "planning_card"]
 
 PLANNING_METHOD = ("isotonic regression of the label of arrival samples (moving over the previous T, or "
                    "at the start of their run) of the held-out terrains on the calibrated P; Laplace "
@@ -150,6 +150,12 @@ def _label_rule(meta: dict) -> tuple[float, float, float]:
     return float(horizon), float(threshold), float(run.get("sample_rate_hz", RunConfig.sample_rate_hz))
 
 
+def dataset_arrivals(ds) -> np.ndarray:
+    """Whether each sample of a straight-run :class:`~travlib.sim.dataset.Dataset` is an arrival pose
+    (:func:`arrival_mask` with the dataset's own ``T``, ``d`` and sample rate)."""
+    return arrival_mask(ds.samples, *_label_rule(ds.meta))
+
+
 def arrival_flags(patchset) -> np.ndarray | None:
     """Whether each sample of a :class:`~travlib.classify._data.PatchSet` is an arrival pose
     (:func:`arrival_mask` with each dataset's own ``T``, ``d`` and sample rate); ``None`` when a
@@ -161,8 +167,7 @@ def arrival_flags(patchset) -> np.ndarray | None:
             continue
         if not {"run_id", "pose_index", "progress_m"} <= set(ds.samples.columns):
             return None
-        flags = arrival_mask(ds.samples, *_label_rule(ds.meta))
-        out[where] = flags[patchset.rows[where]]
+        out[where] = dataset_arrivals(ds)[patchset.rows[where]]
     return out
 
 

@@ -112,9 +112,10 @@ def body_intrusion_m(hm: Heightmap, x_m, y_m, yaw_rad, robot=None,
     when no such plane exists (a wheel on a wall) or the footprint touches unknown terrain.
     ``x_m``, ``y_m`` of any (common) shape, ``yaw_rad`` one heading [rad].
     """
+    from ..sim import RunConfig
     from ..sim.robots import get_robot
 
-    robot = get_robot(robot or "p3at") if not hasattr(robot, "wheelbase_m") else robot
+    robot = robot if hasattr(robot, "wheelbase_m") else get_robot(robot or RunConfig.robot)
     x = np.asarray(x_m, dtype=np.float64)
     y = np.asarray(y_m, dtype=np.float64)
     shape = np.broadcast(x, y).shape
@@ -156,7 +157,7 @@ def feasible_poses(hm: Heightmap, x_m, y_m, yaw_rad, robot=None,
     """Whether the robot can stand at each pose ``(x_m, y_m)`` (any shape) heading ``yaw_rad`` (one value):
     :func:`body_intrusion_m` at most ``config.tolerance_m``.
 
-    ``robot``: a :class:`~travlib.sim.RobotSpec` or a registered robot's name (default: the P3-AT).
+    ``robot``: a :class:`~travlib.sim.RobotSpec` or a registered robot's name (default: the simulation's).
     Returns a bool array of the poses' shape (module docstring).
     """
     return body_intrusion_m(hm, x_m, y_m, yaw_rad, robot, config, chunk=chunk) <= config.tolerance_m

@@ -91,9 +91,10 @@ def planning_probes(model=None, turn_model=None, *, execute: bool = True, orient
 
     # rear against the wall, facing away (+x): the wall's face is at x = 2.2 m
     tmap = maps["wall"]
+    from ..sim import RunConfig
     from ..sim.robots import get_robot
 
-    robot = (tmap.cards.get("model") or {}).get("robot") or "p3at"
+    robot = (tmap.cards.get("model") or {}).get("robot") or RunConfig.robot
     half = get_robot(robot).length_m / 2
     rows = []
     for offset in (0.0, 0.1, 0.3):
@@ -108,17 +109,16 @@ def planning_probes(model=None, turn_model=None, *, execute: bool = True, orient
     # through the gap: from below the wall to above it, the gap off to one side
     tmap = maps["gap"]
     cfg = FeasibilityConfig()
-    gap = {}
+    gap, graphs = {}, {}
     for name, m in (("feasible poses", tmap), ("patch only", replace(tmap, pose_ok=None))):
-        _, p = _path(m, (3.0, 3.0, 0.0), (9.0, 7.5))
+        graphs[name], p = _path(m, (3.0, 3.0, 0.0), (9.0, 7.5))
         poses = p.poses
         intr = np.array([body_intrusion_m(scenes["gap"], np.array([x]), np.array([y]), yaw)[0]
                          for x, y, yaw in poses]) if len(poses) else np.zeros(0)
         gap[name] = {"path_probability": float(p.probability), "length_m": float(p.length_m),
                      "poses": int(len(poses)), "poses_in_wall": int(np.sum(intr > cfg.tolerance_m)),
                      "worst_intrusion_m": float(np.max(intr)) if len(intr) else math.nan}
-    g_patch, _ = _path(replace(tmap, pose_ok=None), (3.0, 3.0, 0.0), (9.0, 7.5))
-    g_feas, _ = _path(tmap, (3.0, 3.0, 0.0), (9.0, 7.5))
+    g_patch, g_feas = graphs["patch only"], graphs["feasible poses"]
     gap["nodes"] = {"patch only": g_patch.n_existing, "feasible poses": g_feas.n_existing,
                     "removed": int(np.sum(g_patch.node_ok & ~g_feas.node_ok))}
     out["gap"] = gap

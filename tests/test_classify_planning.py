@@ -61,3 +61,42 @@ def test_turn_patches_read_in_the_frame_of_a_ccw_turn(tmp_path):
     assert np.array_equal(out[0], patches[0]) and np.array_equal(out[2], patches[2])
     assert np.array_equal(out[1], patches[1, ::-1, :])       # rows (across the heading) reversed
     assert ds.mirrored.tolist() == [False, True, False]
+
+
+def test_relief_is_zero_on_any_plane_and_measures_what_sits_on_it():
+    from travlib.classify import patch_relief_m, smooth_relief_m
+
+    u = np.arange(60) * 0.02
+    uu, vv = np.meshgrid(u, u)
+    planes = np.stack([np.zeros((60, 60)), 0.3 * uu - 0.2 * vv + 5.0])      # flat, and a 17 deg slope
+    assert patch_relief_m(planes) == pytest.approx([0.0, 0.0], abs=1e-9)
+    bumpy = planes[1] + 0.01 * np.sin(2 * np.pi * uu / 0.3)                  # a 1 cm ripple on the slope
+    assert patch_relief_m(bumpy[None])[0] == pytest.approx(0.01 / np.sqrt(2), rel=0.05)
+    corner = planes[0].copy()
+    corner[:5, :5] = 1.0                                                     # outside the inscribed disc
+    assert patch_relief_m(corner[None])[0] == pytest.approx(0.0, abs=1e-12)
+    assert np.isnan(patch_relief_m(np.full((1, 60, 60), np.nan))[0])
+    assert smooth_relief_m() == pytest.approx(0.1 * 0.085)                   # a tenth of the P3-AT's tyre
+    with pytest.raises(ModelError, match=r"\(n, m, m\)"):
+        patch_relief_m(np.zeros((3, 60)))
+
+
+def test_smooth_patches_get_their_own_map_within_its_support():
+    rng = np.random.default_rng(1)
+    n = 4000
+    p = rng.uniform(0.0, 1.0, n)
+    relief = np.where(rng.random(n) < 0.3, 0.002, 0.05)
+    rough = relief > 0.01
+    y = np.where(rough, rng.random(n) < 0.99 * p, rng.random(n) < 0.9995)   # smooth: all but ~never fail
+    smooth_p = np.where(rough, p, 0.6 + 0.4 * p)                             # smooth samples: p >= 0.6
+    card = planning_card(smooth_p, y, ["t/a"], relief_m=relief, smooth_relief_m=0.0085)
+    sm = card["smooth"]
+    assert sm["n"] == int((~rough).sum()) and sm["p_min"] == pytest.approx(smooth_p[~rough].min())
+    q = apply_planning_calibration(card, [0.95, 0.95, 0.3, 0.95], [0.002, 0.05, 0.002, np.nan])
+    assert q[0] > 0.995 > q[1]                                  # smooth above the main map at the same p
+    main_only = apply_planning_calibration(card, [0.3, 0.95])
+    assert q[2] == pytest.approx(main_only[0])                  # below the smooth support: the main map
+    assert q[3] == pytest.approx(main_only[1])                  # unknown relief: the main map
+    assert card["ece_after"] < card["ece_before"]
+    few = planning_card(smooth_p[:150], y[:150], ["t/a"], relief_m=relief[:150], smooth_relief_m=0.0085)
+    assert "smooth" not in few                                  # too few of one stratum: one map

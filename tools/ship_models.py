@@ -35,7 +35,15 @@ What it does, for ``cnn`` on the profile's ``training`` dataset, then ``turn-cnn
 Time at the paper profile with the datasets cached, measured on 2 cores: 5 min 40 s for both
 models before the turn datasets grew to 20,000 runs (the CNN stopped early after 20 epochs;
 the rest is inference for the validation, the evaluation and the calibration table).
-Simulating the paper-profile datasets when they are not cached takes hours. A model trained on
+Simulating the paper-profile datasets when they are not cached takes hours.
+
+``--refit-planning`` changes only the shipped traversability model's planning map
+(``card["planning"]``, :mod:`travlib.classify._planning`): it loads the shipped model, fits the
+map on the arrival samples of the same held-out terrains of the profile's ``training`` dataset
+(the split of the model's own config) and writes model and card, network and every other figure
+unchanged. Training is deterministic (a retrain at the same procedure reproduces the network bit
+for bit, checked when the planning map was introduced), so this gives what a full run gives, in
+about 2 minutes instead of 40. A model trained on
 other data (``--training DIR`` ...) or at a smaller profile must be marked ``--provisional
 "why"``: its card then says so.
 """
@@ -91,6 +99,28 @@ def ship(kind: str, training, evaluation: list, out_dir: Path, provisional: str 
                                    for k, v in natural["datasets"].items()}}
 
 
+def refit_planning(training, out_dir: Path) -> dict:
+    """Fit the planning map of the shipped CNN again (module docstring) and write model and card."""
+    from travlib.cache import write_json
+    from travlib.classify import SHIPPED_FILES, make_split, shipped_model
+    from travlib.classify._train import PROCEDURE_VERSION
+
+    model = shipped_model("cnn")
+    split = make_split([training], model.config.split)
+    before = model.card.get("planning") or {}
+    model.card.pop("planning", None)
+    model._add_planning(split)
+    planning = model.card.get("planning") or {}
+    model.card["note"] = (model.card.get("note", "") + f"; planning map refitted by tools/ship_models.py "
+                          f"--refit-planning (training procedure {PROCEDURE_VERSION})")
+    path = out_dir / SHIPPED_FILES["cnn"]
+    model.save(path)
+    write_json(path.with_suffix(".card.json"), model.card)
+    return {"kind": "cnn", "file": str(path), "planning_n": planning.get("n"),
+            "ece_after": planning.get("ece_after"), "ece_after_before_refit": before.get("ece_after"),
+            "smooth": {k: v for k, v in (planning.get("smooth") or {}).items() if k not in ("knots_p", "knots_q")}}
+
+
 def main(argv=None) -> int:
     from travlib.classify import resolve_dataset
 
@@ -106,12 +136,17 @@ def main(argv=None) -> int:
     ap.add_argument("--balance", choices=["view", "weights", "none"], default=None,
                     help="class balance of the training split (default: the config's, the balanced view)")
     ap.add_argument("--out", type=Path, default=OUT)
+    ap.add_argument("--refit-planning", action="store_true",
+                    help="only fit the shipped CNN's planning map again (module docstring)")
     args = ap.parse_args(argv)
     from travlib.profiles import current_profile
 
     if current_profile().name != "paper" and args.provisional is None:
         ap.error(f"profile {current_profile().name!r}: models not trained at the paper profile must be "
                  "marked --provisional WHY")
+    if args.refit_planning:
+        print(json.dumps(refit_planning(resolve_dataset(args.training, progress=True), args.out), sort_keys=True))
+        return 0
     for kind in args.kinds:
         train, evals = (args.training, args.evaluation) if kind == "cnn" else (args.training_turn,
                                                                                args.evaluation_turn)

@@ -190,10 +190,10 @@ class Model:
     def move_proba(self, patches, batch_size: int = 4096) -> np.ndarray:
         """P that a planned move from each patch's pose succeeds (planning semantics,
         :func:`travlib.classify.move_proba`): :meth:`predict_proba` mapped by the card's ``planning``
-        entry (unchanged without one)."""
-        from ._planning import move_proba
+        entry, smooth patches (:func:`travlib.classify.patch_relief_m`) by its smooth map."""
+        from ._planning import move_proba, patch_relief_m
 
-        return move_proba(self, self.predict_proba(patches, batch_size))
+        return move_proba(self, self.predict_proba(patches, batch_size), patch_relief_m(patches))
 
     def _make_card(self, split, metrics: dict, calibration: dict | None = None, history=None,
                    wall_s: float | None = None) -> dict:

@@ -27,10 +27,30 @@ The move probability (:func:`fit_planning_calibration`, :func:`apply_planning_ca
     towards 1/2. The label is the paper's (``d`` within ``T``): an edge of the planning graph is
     0.18 m, 1.2 s of driving, the same scale.
 
+Smooth ground (:func:`patch_relief_m`, :func:`smooth_relief_m`)
+    The network rates flat ground and some patches that stop a driving robot (a fall into a hole
+    at the patch's edge, a slow descent) alike, near its top: one monotone map of ``p`` gives both
+    the success rate of their mix (0.995 per move on the paper-profile held-out terrains), and a
+    7 m path of 39 such moves 0.82 where the robot always arrives. The patch's *relief*, the RMS
+    deviation of the heights in its inscribed disc (radius: half the patch side) from their
+    least-squares plane, tells them apart: a patch is *smooth* when its relief is at most a tenth
+    of the robot's wheel radius (:data:`SMOOTH_RELIEF_WHEEL_FRACTION`; 8.5 mm for the P3-AT), a
+    plane, tilted or not, with nothing on it that a wheel has to climb. Smooth arrival samples
+    get their own monotone map (``card["planning"]["smooth"]``), the others the main one; a smooth
+    patch whose ``p`` is below every smooth sample the map was fitted on falls back to the main
+    map (a steep plane the network distrusts is not made safe by a stratum that never saw one).
+    Measured at the paper profile: 5,153 smooth held-out arrival samples, 1 failure; on the
+    synthetic evaluation (not fitted on) 10,502 smooth arrival samples succeed 99.80 % of the
+    time, the rest of the top block (P > 0.96, relief above) 99.4 %. A map of relief is
+    :func:`travlib.mapping.relief_map`; the disc makes it one number per cell for every heading.
+
 Card (``card["planning"]``)
     ``method``, ``population``, ``label``, ``n`` (arrival samples), ``positive_fraction``,
-    ``knots_p``, ``knots_q``, ``ece_before`` / ``ece_after`` (of ``p`` and of ``q`` on the arrival
-    samples it was fitted on), ``fitted_on`` (held-out groups).
+    ``knots_p``, ``knots_q`` (the main map: fitted on the samples that are not smooth when a
+    ``smooth`` entry exists, on all otherwise), ``ece_before`` / ``ece_after`` (of ``p`` and of
+    ``q`` on the arrival samples it was fitted on), ``fitted_on`` (held-out groups); ``smooth``:
+    ``relief_max_m``, ``relief_rule``, ``n``, ``positive_fraction``, ``p_min`` (the lowest ``p``
+    the smooth map applies to), ``knots_p``, ``knots_q``.
 """
 
 from __future__ import annotations
@@ -40,12 +60,55 @@ import numpy as np
 from ..errors import ModelError
 from ..metrics import expected_calibration_error
 
-__all__ = ["PLANNING_METHOD", "apply_planning_calibration", "arrival_flags", "arrival_mask",
-           "dataset_arrivals", "fit_planning", "fit_planning_calibration", "move_proba", "planning_card"]
+__all__ = ["PLANNING_METHOD", "SMOOTH_RELIEF_WHEEL_FRACTION", "apply_planning_calibration", "arrival_flags",
+           "arrival_mask", "dataset_arrivals", "fit_planning", "fit_planning_calibration", "move_proba",
+           "patch_relief_m", "planning_card", "smooth_relief_m"]
 
 PLANNING_METHOD = ("isotonic regression of the label of arrival samples (moving over the previous T, or "
                    "at the start of their run) of the held-out terrains on the calibrated P; Laplace "
-                   "estimate per block; linear between knots")
+                   "estimate per block; linear between knots; smooth patches (relief at most a tenth of the wheel radius) "
+                   "mapped on their own")
+
+#: A patch is smooth when its relief (:func:`patch_relief_m`) is at most this fraction of the robot's wheel
+#: radius (module docstring).
+SMOOTH_RELIEF_WHEEL_FRACTION = 0.1
+
+
+def smooth_relief_m(robot=None) -> float:
+    """The relief [m] at or below which a patch is smooth for ``robot`` (a :class:`~travlib.sim.RobotSpec` or a
+    registered robot's name; default: the simulation's): :data:`SMOOTH_RELIEF_WHEEL_FRACTION` of its wheel
+    radius."""
+    from ..sim import RunConfig
+    from ..sim.robots import get_robot
+
+    robot = robot if hasattr(robot, "wheel_radius_m") else get_robot(robot or RunConfig.robot)
+    return SMOOTH_RELIEF_WHEEL_FRACTION * float(robot.wheel_radius_m)
+
+
+def _disc_projection(side_px: int) -> tuple[np.ndarray, np.ndarray]:
+    """The inscribed disc of a ``side_px`` square patch (bool mask) and the projection onto planes over it."""
+    u = np.arange(side_px) - (side_px - 1) / 2.0
+    uu, vv = np.meshgrid(u, u)
+    disc = uu ** 2 + vv ** 2 <= (side_px / 2.0) ** 2
+    design = np.stack([np.ones(int(disc.sum())), uu[disc], vv[disc]], axis=1)
+    return disc, design @ np.linalg.pinv(design)
+
+
+def patch_relief_m(patches, *, batch: int = 8192) -> np.ndarray:
+    """Relief of each patch ``(n, m, m)`` [m]: the RMS deviation of the heights in its inscribed disc
+    (radius ``m / 2`` pixels) from their least-squares plane (module docstring); NaN where the disc
+    holds an unknown height."""
+    patches = np.asarray(patches)
+    if patches.ndim != 3 or patches.shape[1] != patches.shape[2]:
+        raise ModelError(f"patches must be (n, m, m), got shape {patches.shape}")
+    disc, proj = _disc_projection(patches.shape[1])
+    out = np.empty(len(patches))
+    for a in range(0, len(patches), batch):
+        h = patches[a:a + batch][:, disc].astype(np.float64)
+        h -= h.mean(axis=1, keepdims=True)  # NaN stays NaN: an unknown height makes the relief unknown
+        res = h - h @ proj.T
+        out[a:a + batch] = np.sqrt(np.mean(res * res, axis=1))
+    return out
 
 
 def arrival_mask(samples, horizon_s: float, threshold_m: float, sample_rate_hz: float) -> np.ndarray:
@@ -81,12 +144,15 @@ def _blocks(p: np.ndarray, fitted: np.ndarray, y: np.ndarray):
     return p[starts], p[ends - 1], k, ends - starts
 
 
-def fit_planning_calibration(p, y, *, min_block: int = 50) -> tuple[np.ndarray, np.ndarray]:
+def fit_planning_calibration(p, y, *, min_block: int = 50,
+                             one_class: bool = False) -> tuple[np.ndarray, np.ndarray]:
     """Knots ``(knots_p, knots_q)`` of the monotone map from ``p`` to the success rate of ``y`` (module
     docstring).
 
     A block of the isotonic fit with fewer than ``min_block`` samples absorbs the next one (the top
-    block joins the one below), so that every knot rests on some data.
+    block joins the one below), so that every knot rests on some data. ``one_class``: samples of a
+    single class are allowed (one block, its Laplace estimate; the smooth stratum, whose arrivals
+    may all succeed).
     """
     from sklearn.isotonic import IsotonicRegression
 
@@ -94,7 +160,7 @@ def fit_planning_calibration(p, y, *, min_block: int = 50) -> tuple[np.ndarray, 
     y = np.asarray(y, dtype=bool)
     ok = np.isfinite(p)
     p, y = p[ok], y[ok]
-    if len(p) < 2 * min_block or y.all() or not y.any():
+    if len(p) < 2 * min_block or (not one_class and (y.all() or not y.any())):
         raise ModelError(f"a planning calibration needs at least {2 * min_block} arrival samples of both "
                          f"classes, got {len(p)} ({int(y.sum())} traversable)")
     order = np.argsort(p, kind="stable")
@@ -115,24 +181,54 @@ def fit_planning_calibration(p, y, *, min_block: int = 50) -> tuple[np.ndarray, 
     return centre, q
 
 
-def apply_planning_calibration(planning: dict, p) -> np.ndarray:
-    """The move probability ``g(p)`` of a card's ``planning`` entry (NaN stays NaN)."""
+def apply_planning_calibration(planning: dict, p, relief_m=None) -> np.ndarray:
+    """The move probability of calibrated P ``p`` by a card's ``planning`` entry (NaN stays NaN).
+
+    ``relief_m`` (broadcast against ``p``; :func:`patch_relief_m`): where the entry has a ``smooth``
+    map, patches of relief at most its ``relief_max_m`` and ``p`` at least its ``p_min`` use it. Without
+    ``relief_m`` every patch gets the main map (the map of patches that are not smooth: never above
+    the smooth one where both apply, in the data so far).
+    """
     p = np.asarray(p, dtype=np.float64)
     out = np.interp(p, np.asarray(planning["knots_p"], float), np.asarray(planning["knots_q"], float))
+    smooth = planning.get("smooth")
+    if smooth and relief_m is not None:
+        relief = np.broadcast_to(np.asarray(relief_m, dtype=np.float64), p.shape)
+        with np.errstate(invalid="ignore"):
+            use = (relief <= float(smooth["relief_max_m"])) & (p >= float(smooth["p_min"]))
+        q = np.interp(p, np.asarray(smooth["knots_p"], float), np.asarray(smooth["knots_q"], float))
+        out = np.where(use, q, out)
     return np.where(np.isfinite(p), out, np.nan)
 
 
-def planning_card(p, y, fitted_on, *, min_block: int = 50) -> dict:
+def planning_card(p, y, fitted_on, *, relief_m=None, smooth_relief_m: float | None = None,
+                  min_block: int = 50) -> dict:
     """The card's ``planning`` entry (module docstring) fitted on the calibrated ``p`` and labels ``y`` of
-    arrival samples."""
-    knots_p, knots_q = fit_planning_calibration(p, y, min_block=min_block)
+    arrival samples; with their ``relief_m`` and the robot's ``smooth_relief_m`` (:func:`smooth_relief_m`),
+    a ``smooth`` map when at least ``2 * min_block`` samples are smooth."""
     p = np.asarray(p, dtype=np.float64)
     y = np.asarray(y, dtype=bool)
+    smooth = np.zeros(len(p), dtype=bool)
+    if relief_m is not None and smooth_relief_m is not None:
+        with np.errstate(invalid="ignore"):
+            smooth = (np.asarray(relief_m, dtype=np.float64) <= smooth_relief_m) & np.isfinite(p)
+        if smooth.sum() < 2 * min_block or (~smooth).sum() < 2 * min_block:
+            smooth[:] = False
+    main = ~smooth if smooth.any() else np.ones(len(p), dtype=bool)
+    knots_p, knots_q = fit_planning_calibration(p[main], y[main], min_block=min_block)
     entry = {"method": PLANNING_METHOD, "population": "arrival samples of the held-out terrains",
              "label": "the paper's: advances more than d within T", "n": int(len(y)),
              "positive_fraction": float(y.mean()), "knots_p": [float(v) for v in knots_p],
              "knots_q": [float(v) for v in knots_q], "fitted_on": list(fitted_on)}
-    q = apply_planning_calibration(entry, p)
+    if smooth.any():
+        sp, sq = fit_planning_calibration(p[smooth], y[smooth], min_block=min_block, one_class=True)
+        entry["smooth"] = {"relief_max_m": float(smooth_relief_m),
+                           "relief_rule": "RMS deviation of the patch's inscribed disc from its plane at most "
+                                          f"{SMOOTH_RELIEF_WHEEL_FRACTION:g} x the wheel radius",
+                           "n": int(smooth.sum()), "positive_fraction": float(y[smooth].mean()),
+                           "p_min": float(np.min(p[smooth])),
+                           "knots_p": [float(v) for v in sp], "knots_q": [float(v) for v in sq]}
+    q = apply_planning_calibration(entry, p, relief_m)
     entry["ece_before"] = float(expected_calibration_error(y, p))
     entry["ece_after"] = float(expected_calibration_error(y, q))
     return entry
@@ -188,12 +284,20 @@ def fit_planning(model, split, *, progress: bool = False) -> dict | None:
     y = nat.labels[sel]
     if len(sel) < 100 or y.all() or not y.any():
         return None
-    p = np.concatenate([model.predict_proba(nat.patches(sel[a:a + 8192])) for a in range(0, len(sel), 8192)])
-    return planning_card(p, y, split.val_groups)
+    p, relief = [], []
+    for a in range(0, len(sel), 8192):
+        x = nat.patches(sel[a:a + 8192])
+        p.append(model.predict_proba(x))
+        relief.append(patch_relief_m(x))
+    return planning_card(np.concatenate(p), y, split.val_groups, relief_m=np.concatenate(relief),
+                         smooth_relief_m=smooth_relief_m(getattr(model, "robot", None)))
 
 
-def move_proba(model, p) -> np.ndarray:
-    """The move probability (planning semantics) of calibrated P ``p`` of ``model``; ``p`` itself for a
-    model whose card has no ``planning`` entry."""
+def move_proba(model, p, relief_m=None) -> np.ndarray:
+    """The move probability (planning semantics) of calibrated P ``p`` of ``model`` (with the patches'
+    ``relief_m`` when known, :func:`apply_planning_calibration`); ``p`` itself for a model whose card has
+    no ``planning`` entry."""
     planning = (getattr(model, "card", None) or {}).get("planning")
-    return np.asarray(p, dtype=np.float64) if not planning else apply_planning_calibration(planning, p)
+    if not planning:
+        return np.asarray(p, dtype=np.float64)
+    return apply_planning_calibration(planning, p, relief_m)

@@ -30,7 +30,9 @@ without a network, is evaluated patch by patch at the same poses (slower).
 
 Planning semantics: ``move_prob[k, r, c]`` is the same model's output mapped by its card's
 ``planning`` entry: P that a planned move succeeds, for a robot that arrives at the pose driving
-or at rest after a turn (:mod:`travlib.classify._planning`); the planner multiplies it.
+or at rest after a turn (:mod:`travlib.classify._planning`); the planner multiplies it. Cells
+whose relief (:func:`relief_map`: the terrain's RMS deviation from its plane over the patch's
+inscribed disc) marks them smooth use the card's smooth map.
 
 Turnability: ``turn_prob_ccw[k]`` and ``turn_prob_cw[k]`` are the turnability model's P(turning
 in place by 45 degrees counter-clockwise / clockwise succeeds) for the robot at the cell's pose
@@ -71,10 +73,11 @@ from ._feasible import FeasibilityConfig, body_intrusion_m, feasible_poses
 from ._map import dense_map, load_traversability_map, mirrored_turn_map, oriented_maps
 from ._plot import plot_traversability
 from ._real import binned_mean, dataset_agreement, directional_slope, real_map, roughness, turn_prob_at
+from ._relief import relief_map
 
 __all__ = ["binned_mean", "body_intrusion_m", "cell_poses", "dataset_agreement", "dataset_costs", "dense_map",
            "directional_slope", "FeasibilityConfig", "feasible_poses", "load_traversability_map",
            "MappingError", "mirrored_turn_map", "oriented_maps",
-           "PAPER_COSTS", "plot_traversability", "real_map", "roughness", "simulate_m2_seconds",
+           "PAPER_COSTS", "plot_traversability", "real_map", "relief_map", "roughness", "simulate_m2_seconds",
            "time_inference", "time_simulation", "time_terrains", "time_training_steps", "training_cost",
            "TraversabilityMap", "turn_prob_at"]

@@ -22,6 +22,7 @@ from ._dense import (
 )
 from ._feasible import feasible_poses
 from ._poses import heading_yaws, lattice_yaws
+from ._relief import relief_map
 
 #: Headings of the turnability map: the planner's 8 (every 45 degrees).
 TURN_ORIENTATIONS = 8
@@ -148,7 +149,9 @@ def dense_map(heightmap: Heightmap, model=None, turn_model=None, orientations: i
                                         scheduler=scheduler, threads=threads, progress=progress)
     turn_oriented = (0.5 * (turn_ccw + turn_cw)).astype(np.float32)
     turn_prob = turn_oriented.mean(axis=0).astype(np.float32)
-    move = move_proba(model, prob).astype(np.float32)
+    smooth = ((getattr(model, "card", None) or {}).get("planning") or {}).get("smooth")
+    relief = relief_map(heightmap, x_m, y_m, 0.5 * float(model.patch.side_m)) if smooth else None
+    move = move_proba(model, prob, None if relief is None else relief[None]).astype(np.float32)
     pose_ok = np.stack([feasible_poses(heightmap, *np.meshgrid(x_m, y_m), yaw, model.robot)
                         for yaw in heading_yaws(kt)])
     seconds = time.perf_counter() - t0
@@ -165,8 +168,10 @@ def dense_map(heightmap: Heightmap, model=None, turn_model=None, orientations: i
                                "turn_frame is ccw)" if turn_cw is not turn_ccw else
                                "the turn model does not tell the directions apart: "
                                "turn_prob_cw = turn_prob_ccw",
-            "move_rule": "move_prob = the model's planning map (card 'planning') of prob" if
-                         (getattr(model, "card", None) or {}).get("planning") else "move_prob = prob (the "
+            "move_rule": ("move_prob = the model's planning map (card 'planning') of prob" +
+                          (", its smooth map where the cell's relief (travlib.mapping.relief_map over the "
+                           "patch's inscribed disc) is at most the card's relief_max_m" if smooth else ""))
+                         if (getattr(model, "card", None) or {}).get("planning") else "move_prob = prob (the "
                          "model's card has no planning map)",
             "pose_rule_feasible": "pose_ok: travlib.mapping.feasible_poses at the cell centre, robot "
                                   f"{model.robot!r}",

@@ -51,10 +51,13 @@ __all__ = ["check_plans", "map_digest"]
 
 
 def map_digest(tmap) -> str:
-    """A short hash of a map's arrays (what the planner reads)."""
+    """A short hash of a map's arrays (what the planner reads: the move and turn probabilities by
+    direction and the feasible poses too, so that a map whose planning semantics changed is checked
+    again)."""
     h = hashlib.sha256()
-    for name in ("prob", "turn_prob", "x_m", "y_m", "turn_prob_oriented"):
-        a = getattr(tmap, name)
+    for name in ("prob", "turn_prob", "x_m", "y_m", "turn_prob_oriented", "move_prob", "turn_prob_ccw",
+                 "turn_prob_cw", "pose_ok"):
+        a = getattr(tmap, name, None)
         if a is not None:
             h.update(name.encode())
             h.update(np.ascontiguousarray(a).tobytes())

@@ -41,7 +41,8 @@ Smooth ground (:func:`patch_relief_m`, :func:`smooth_relief_m`)
     map (a steep plane the network distrusts is not made safe by a stratum that never saw one).
     Measured at the paper profile: 5,153 smooth held-out arrival samples, 1 failure; on the
     synthetic evaluation (not fitted on) 10,502 smooth arrival samples succeed 99.80 % of the
-    time, the rest of the top block (P > 0.96, relief above) 99.4 %. A map of relief is
+    time (the map says 99.94 %; the failures are two runs, a slow climb and a start from rest), the
+    rest of the top block (P > 0.96, not smooth) 99.3 %. A map of relief is
     :func:`travlib.mapping.relief_map`; the disc makes it one number per cell for every heading.
 
 Card (``card["planning"]``)
@@ -186,8 +187,8 @@ def apply_planning_calibration(planning: dict, p, relief_m=None) -> np.ndarray:
 
     ``relief_m`` (broadcast against ``p``; :func:`patch_relief_m`): where the entry has a ``smooth``
     map, patches of relief at most its ``relief_max_m`` and ``p`` at least its ``p_min`` use it. Without
-    ``relief_m`` every patch gets the main map (the map of patches that are not smooth: never above
-    the smooth one where both apply, in the data so far).
+    ``relief_m`` every patch gets the main map (the map of the patches that are not smooth; for the
+    shipped CNN below the smooth map wherever both apply, so leaving the relief out is conservative).
     """
     p = np.asarray(p, dtype=np.float64)
     out = np.interp(p, np.asarray(planning["knots_p"], float), np.asarray(planning["knots_q"], float))

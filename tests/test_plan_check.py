@@ -104,6 +104,20 @@ def test_draw_and_run_plans_and_their_outcomes(flat, tmp_path):
     assert rrd.stat().st_size > 1000
 
 
+def test_check_plans_on_a_heightmap_object_is_cached_by_its_heights(flat):
+    from travlib.plan import check_plans
+
+    tmap = _flat_map()
+    config = CheckConfig(n_paths=1, seed=3, min_distance_m=0.8, max_distance_m=1.2, time_margin_s=5.0)
+    first = check_plans(flat, tmap, config, workers=1, recording=False)
+    assert len(first.results) == 1 and first.results["arrived"].all()
+    again = check_plans(flat, tmap, config, workers=1, recording=False)
+    assert again.meta["folder"] == first.meta["folder"]                       # read from the cache
+    bumped = flat.with_heights(flat.heights_m + np.float32(0.01))
+    other = check_plans(bumped, tmap, config, workers=1, recording=False)
+    assert other.meta["folder"] != first.meta["folder"]                       # other heights, other entry
+
+
 def test_edge_outcomes_of_a_failed_path():
     poses = np.array([[0, 0, 0], [0.18, 0, 0], [0.18, 0, np.pi / 4], [0.36, 0.18, np.pi / 4]])
     probs = np.array([0.9, 0.5, 0.8])
@@ -160,3 +174,33 @@ def test_arrival_ece_length_bands_and_the_winners_curse():
     assert len(wc) == 1 and wc.loc[0, "chosen edges"] == 200 and wc.loc[0, "random edges"] == 400
     assert wc.loc[0, "curse"] == pytest.approx(random_ok.mean() - chosen_ok.mean())
     assert winners_curse(chosen[:5], chosen_ok[:5], random_p, random_ok)["curse"].isna().all()
+
+
+def test_choice_calibration_corrects_over_rated_edges_out_of_sample():
+    from travlib.plan import apply_choice_calibration, choice_calibration
+
+    rng = np.random.default_rng(2)
+    move = np.array([[0, 0, 0], [0.18, 0, 0], [0.36, 0, 0]])
+    rows = []
+    for i in range(400):
+        p = rng.uniform(0.5, 1.0, 2)
+        ok = rng.random(2) < p - 0.15                               # every edge over-rated by 0.15
+        arrived = bool(ok.all())
+        rows.append({"check_id": i, "poses": move, "edge_probabilities": p, "arrived": arrived,
+                     "edge_reached": 2 if arrived else int(np.argmin(ok)), "excluded": False,
+                     "outcome": "arrived" if arrived else "stuck", "predicted": float(np.prod(p)),
+                     "min_edge_probability": float(p.min()), "length_m": 0.36})
+    check = PlanCheck(pd.DataFrame(rows), {})
+    calib = choice_calibration(check.edge_outcomes())
+    assert set(calib) == {"move"} and calib["move"]["edges"] == len(check.edge_outcomes())
+    fixed = apply_choice_calibration(calib, [0.7, 0.95, 0.7], [False, False, True])
+    assert fixed[0] == pytest.approx(0.55, abs=0.08) and fixed[1] == pytest.approx(0.8, abs=0.08)
+    assert fixed[2] == 0.7                                          # no turn map: unchanged
+    cross = check.cross_fitted_predictions()
+    assert list(cross.index) == list(check.valid["check_id"]) and cross.notna().all()
+    arrived = check.valid["arrived"].to_numpy()
+    from travlib.metrics import expected_calibration_error
+
+    before = expected_calibration_error(arrived, check.valid["predicted"].to_numpy())
+    after = expected_calibration_error(arrived, cross.to_numpy())
+    assert after < 0.5 * before

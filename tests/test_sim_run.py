@@ -278,3 +278,27 @@ def test_start_pose_respects_mask_and_unknown_cells():
         sample_start_pose(hm, PROD, rng, valid_mask=mask[:, :10])
     with pytest.raises(TravlibError, match="no valid start"):
         sample_start_pose(hm, PROD, rng, valid_mask=np.zeros(hm.shape, bool))
+
+
+def test_backed_start_puts_the_rear_against_the_obstacle_behind():
+    from travlib.sim.starts import backed_start_pose
+
+    z = np.zeros((300, 300), np.float32)
+    z[:, :100] = 0.4                                   # a 40 cm wall: its face at x = 2.0 m
+    hm = Heightmap(z, 0.02, name="wall")
+    config = RunConfig()
+    half = config.robot_spec.length_m / 2
+    rng = np.random.default_rng(0)
+    reach = half + config.robot_spec.width_m / 2
+    for _ in range(8):
+        pose, backed = backed_start_pose(hm, config, rng)
+        assert backed
+        c, s = math.cos(pose.yaw_rad), math.sin(pose.yaw_rad)
+        # the footprint's corner nearest the wall's edge (x = 2 m), on whichever side the robot stands
+        below = pose.x_m > 2.0                          # at the foot of the wall, or on top of it
+        corner = pose.x_m - (half * abs(c) + config.robot_spec.width_m / 2 * abs(s)) * (1 if below else -1)
+        assert (c > 0) == below                         # facing away from the edge
+        assert abs(corner - 2.0) <= 0.05 and abs(pose.x_m - 2.0) <= reach
+    flat = Heightmap(np.zeros((300, 300), np.float32), 0.02, name="flat")
+    pose, backed = backed_start_pose(flat, config, 1, tries=3)    # nothing behind anywhere
+    assert not backed

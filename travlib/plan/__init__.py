@@ -21,6 +21,8 @@ analysis ``_analyse``; path following ``_follow``)
     :class:`CheckConfig`, :func:`check_plans` (cached), :func:`draw_plans`,
     :func:`run_plans`, :class:`PlanCheck`, :func:`arrival_calibration`, :func:`calibration_summary`,
     :func:`winners_curse` (the planner's edges against unchosen edges of the same prediction),
+    :func:`choice_calibration` and :func:`apply_choice_calibration` (its correction, fitted on the
+    edges plans attempted; :meth:`PlanCheck.cross_fitted_predictions` scores it out of sample),
     :func:`wilson_interval` (of :mod:`travlib.metrics`), :class:`FollowConfig`, :class:`PathFollower`,
     :func:`log_checks` (Rerun recording), :func:`is_turn`.
 Probes (:mod:`travlib.plan._probes`)
@@ -41,8 +43,8 @@ from .._lazy import lazy_face
 # Names are imported on first use (PEP 562): ``travlib --help`` (which imports
 # ``travlib.plan.cli``) needs none of them, nor numba, pandas or pybullet.
 _EXPORTS = {
-    "._analyse": ("LENGTH_BANDS_M", "PlanCheck", "arrival_calibration", "calibration_summary",
-                  "winners_curse"),
+    "._analyse": ("LENGTH_BANDS_M", "PlanCheck", "apply_choice_calibration", "arrival_calibration",
+                  "calibration_summary", "choice_calibration", "winners_curse"),
     "._check": ("check_plans",),
     "._check_config": ("CheckConfig",),
     "._draw": ("draw_plans",),

@@ -14,7 +14,8 @@ import pandas as pd
 from ..metrics import reliability_curve, wilson_interval
 from ._graph import is_turn
 
-__all__ = ["LENGTH_BANDS_M", "PlanCheck", "arrival_calibration", "calibration_summary", "winners_curse"]
+__all__ = ["LENGTH_BANDS_M", "PlanCheck", "apply_choice_calibration", "arrival_calibration", "calibration_summary",
+           "choice_calibration", "winners_curse"]
 
 #: Length bands of the plan check's per-length table [m] (issue 18: under 10, 10 to 20, over 20).
 LENGTH_BANDS_M = (0.0, 10.0, 20.0, math.inf)
@@ -88,6 +89,38 @@ def winners_curse(chosen_p, chosen_ok, random_p, random_ok, bins: int = 10,
     judged = (wide["chosen edges"] >= min_count) & (wide["random edges"] >= min_count)
     wide["curse"] = np.where(judged, wide["random observed"] - wide["chosen observed"], np.nan)
     return wide[(wide["chosen edges"] > 0) | (wide["random edges"] > 0)].reset_index(drop=True)
+
+
+def choice_calibration(edges: pd.DataFrame, min_block: int = 50) -> dict:
+    """The winner's-curse correction fitted on a planner's choices: per kind of edge (``"move"``,
+    ``"turn"``), the monotone map from an edge's predicted probability to the success rate of the
+    edges executed plans attempted (``edges``: :meth:`PlanCheck.edge_outcomes`), by isotonic
+    regression with a Laplace estimate per block (the planning map's fit,
+    :func:`travlib.classify._planning.fit_planning_calibration`). ``{kind: {"knots_p", "knots_q",
+    "edges"}}``; a kind with fewer than ``2 * min_block`` attempted edges is left out (its edges keep
+    their probability)."""
+    from ..classify._planning import fit_planning_calibration
+
+    out = {}
+    for kind, grp in edges.groupby("kind"):
+        if len(grp) >= 2 * min_block:
+            kp, kq = fit_planning_calibration(grp["probability"], grp["succeeded"], min_block=min_block,
+                                              one_class=True)
+            out[str(kind)] = {"knots_p": kp.tolist(), "knots_q": kq.tolist(), "edges": int(len(grp))}
+    return out
+
+
+def apply_choice_calibration(calibration: dict, probability, turn) -> np.ndarray:
+    """Edge probabilities corrected by :func:`choice_calibration` (``turn``: whether each edge is a
+    rotation)."""
+    p = np.asarray(probability, dtype=np.float64)
+    turn = np.broadcast_to(np.asarray(turn, dtype=bool), p.shape)
+    out = p.copy()
+    for kind, mask in (("move", ~turn), ("turn", turn)):
+        c = calibration.get(kind)
+        if c is not None and mask.any():
+            out[mask] = np.interp(p[mask], c["knots_p"], c["knots_q"])
+    return out
 
 
 @dataclass(frozen=True, eq=False)
@@ -169,6 +202,27 @@ class PlanCheck:
             p = [rate.get("turn" if t else "move", np.ones(bins))[i] for t, i in zip(turn, b, strict=True)]
             out[r.check_id] = float(np.prod(p))
         return pd.Series(out, name="recalibrated")
+
+    def corrected_predictions(self, calibration: dict) -> pd.Series:
+        """Path probabilities with every edge corrected by ``calibration`` (:func:`choice_calibration`),
+        indexed by ``check_id``."""
+        return pd.Series({r.check_id: float(np.prod(apply_choice_calibration(calibration, r.edge_probabilities,
+                                                                              is_turn(r.poses))))
+                          for r in self.valid.itertuples()}, name="corrected", dtype=float)
+
+    def cross_fitted_predictions(self, folds: int = 2, min_block: int = 50) -> pd.Series:
+        """Out-of-sample corrected path probabilities: the plans split into ``folds`` by their position,
+        each fold's paths corrected by the :func:`choice_calibration` of the other folds' attempted
+        edges (so no path is scored by a map fitted on its own outcome). Indexed by ``check_id``."""
+        ids = self.valid["check_id"].to_numpy()
+        fold = {c: i % folds for i, c in enumerate(ids)}
+        edges = self.edge_outcomes()
+        parts = []
+        for f in range(folds):
+            fit = edges[edges["check_id"].map(fold) != f]
+            part = PlanCheck(self.results[self.results["check_id"].map(fold) == f], self.meta)
+            parts.append(part.corrected_predictions(choice_calibration(fit, min_block)))
+        return pd.concat(parts).reindex(ids)
 
     def edge_bias(self) -> pd.DataFrame:
         """Per kind of edge (index ``"move"``, ``"turn"``): ``edges`` attempted, their ``mean_predicted``

@@ -9,7 +9,8 @@ on the *same heightmap* the traversability map was computed from:
    pairs within 30 degrees of the start heading, so that some paths need no turn),
    computes the Pareto front of each pair on a crop of the map around it, and picks
    *one* path of each front no longer than ``max_length_m``: the one whose probability
-   is nearest to a uniform draw in ``[0, 1]``, so that the predicted probabilities
+   is nearest to a uniform draw in ``[0, 1]`` (``[min_target_probability, 1]``, skipping pairs
+   with no path that probable, to draw easy pairs), so that the predicted probabilities
    spread over as much of the range as the map allows (the choice depends on the
    predictions only, never on outcomes, so it does not bias the comparison).
 2. :func:`run_plans` executes each path from its start node with
@@ -72,14 +73,25 @@ class _CheckKey:
     run: object
 
 
-def check_plans(heightmap_name: str, tmap, config: CheckConfig = CheckConfig(), workers: int | None = None,
+def _heightmap_key(heightmap) -> tuple[str, object]:
+    """``(key, heightmap or name)``: a registered map's name, or a Heightmap's name and a hash of its heights."""
+    if isinstance(heightmap, str):
+        return heightmap, heightmap
+    h = hashlib.sha256(np.ascontiguousarray(heightmap.heights_m).tobytes())
+    h.update(repr(float(heightmap.resolution_m)).encode())
+    return f"{heightmap.name or 'heightmap'}@{h.hexdigest()[:16]}", heightmap
+
+
+def check_plans(heightmap_name, tmap, config: CheckConfig = CheckConfig(), workers: int | None = None,
                 progress: bool = False, recording: bool = True) -> PlanCheck:
-    """Draw, execute and record plans on a registered heightmap (cached; module docstring).
+    """Draw, execute and record plans on a heightmap (cached; module docstring).
 
     Parameters
     ----------
-    heightmap_name : str
-        Registered map name (:func:`travlib.maps.load_map`) the map ``tmap`` was computed on.
+    heightmap_name : str or Heightmap
+        Registered map name (:func:`travlib.maps.load_map`) the map ``tmap`` was computed on, or the
+        :class:`~travlib.heightmap.Heightmap` itself (a procedural terrain, say: keyed by its name and
+        a hash of its heights; workers get a copy).
     tmap : traversability map
     config : CheckConfig
     workers : int, optional
@@ -97,22 +109,23 @@ def check_plans(heightmap_name: str, tmap, config: CheckConfig = CheckConfig(), 
     from ..profiles import current_profile
     from ..sim import RunConfig
 
-    hm = load_map(heightmap_name)
+    name, source = _heightmap_key(heightmap_name)
+    hm = load_map(source) if isinstance(source, str) else source
     run_config = RunConfig()
-    key = _CheckKey(heightmap_name, map_digest(tmap), config, run_config)
+    key = _CheckKey(name, map_digest(tmap), config, run_config)
     workers = current_profile().workers if workers is None else workers
 
     def build(folder: Path) -> None:
         plans = draw_plans(tmap, hm, config, run_config)
-        done = run_plans(hm, plans, config, workers=workers, heightmap_source=heightmap_name,
-                         progress=progress)
+        done = run_plans(hm, plans, config, workers=workers,
+                         heightmap_source=source if isinstance(source, str) else None, progress=progress)
         _save(folder, done)
         if recording:
             from ._rerun import log_checks
 
-            log_checks(folder / "recording.rrd", hm, done, recording_id=f"plan-check-{heightmap_name}")
+            log_checks(folder / "recording.rrd", hm, done, recording_id=f"plan-check-{name.split('@')[0]}")
 
-    folder = cached("plan_checks", key, build, heightmap=heightmap_name,
+    folder = cached("plan_checks", key, build, heightmap=name,
                     map_cards=tmap.cards)
     meta = load_meta(folder)
     meta["folder"] = str(folder)

@@ -26,6 +26,10 @@ class CheckConfig:
         Fraction of the pairs whose goal lies within 30 degrees of the start heading.
     max_length_m : float
         Longest path executed [m] (longer paths of a front are not chosen).
+    min_target_probability : float
+        The chosen path is the one nearest to a uniform draw in ``[min_target_probability, 1]``,
+        and pairs whose most probable path (within ``max_length_m``) is below it are skipped: above
+        0, the check is drawn among *easy* pairs (chosen on the predictions only, never on outcomes).
     crop_margin_m : float
         Margin around the pair's bounding box of the map crop the front is computed on [m].
     time_factor, time_margin_s : float
@@ -44,6 +48,7 @@ class CheckConfig:
     max_distance_m: float = 3.5
     ahead_fraction: float = 0.5
     max_length_m: float = 6.0
+    min_target_probability: float = 0.0
     crop_margin_m: float = 2.5
     time_factor: float = 2.0
     time_margin_s: float = 10.0
@@ -54,3 +59,5 @@ class CheckConfig:
         require_positive(self.n_paths, "CheckConfig.n_paths", integer=True)
         if not 0 < self.min_distance_m <= self.max_distance_m:
             raise TravlibError("need 0 < min_distance_m <= max_distance_m")
+        if not 0.0 <= self.min_target_probability < 1.0:
+            raise TravlibError(f"min_target_probability must be in [0, 1), got {self.min_target_probability}")

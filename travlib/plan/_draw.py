@@ -57,7 +57,8 @@ def draw_plans(tmap, heightmap, config: CheckConfig = CheckConfig(), run_config=
             angle = (start[2] if ahead else 0.0) + rng.uniform(-spread, spread)
             dist = rng.uniform(config.min_distance_m, config.max_distance_m)
             goal = (start[0] + dist * math.cos(angle), start[1] + dist * math.sin(angle))
-            u = rng.uniform()
+            lo = config.min_target_probability
+            u = rng.uniform() if lo == 0.0 else rng.uniform(lo, 1.0)
             m = config.crop_margin_m
             sub = tmap.crop((min(start[0], goal[0]) - m, max(start[0], goal[0]) + m),
                            (min(start[1], goal[1]) - m, max(start[1], goal[1]) + m))
@@ -73,7 +74,7 @@ def draw_plans(tmap, heightmap, config: CheckConfig = CheckConfig(), run_config=
             if not front.paths or not front.complete:
                 continue
             probs = np.where(front.lengths_m() <= config.max_length_m, front.probabilities(), np.inf)
-            if not np.isfinite(probs).any():
+            if not np.isfinite(probs).any() or (lo > 0.0 and probs[np.isfinite(probs)].max() < lo):
                 continue
             k = int(np.argmin(np.abs(probs - u)))
             p = front.paths[k]

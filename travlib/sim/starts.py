@@ -20,7 +20,8 @@ from ..heightmap import Heightmap
 from .robot_spec import RobotSpec
 from .run_config import RunConfig, StartPose
 
-__all__ = ["Region", "footprint_fit", "footprint_lattice", "footprint_points", "sample_start_pose"]
+__all__ = ["Region", "backed_start_pose", "footprint_fit", "footprint_lattice", "footprint_points",
+           "sample_start_pose"]
 
 
 def footprint_lattice(spec: RobotSpec, n_along: int, n_across: int) -> tuple[np.ndarray, np.ndarray]:
@@ -187,3 +188,40 @@ def sample_start_pose(heightmap: Heightmap, config: RunConfig | None = None,
                        f"256000 draws (edge margin, known cells, mask, footprint spread <= "
                        f"{config.start_max_spread_m} m and slope <= "
                        f"{math.degrees(config.start_max_slope_rad):.0f} deg)")
+
+
+def backed_start_pose(heightmap: Heightmap, config: RunConfig | None = None,
+                      rng: int | np.random.Generator | None = None, *, contact_spread_m: float = 0.05,
+                      max_back_m: float = 1.0, step_m: float = 0.02, tries: int = 100) -> tuple[StartPose, bool]:
+    """A start pose with an obstacle right behind the robot, facing away from it: the pose a turn in
+    place next to an obstacle leaves a planned robot in (issue 18's "rear against a wall").
+
+    A random start pose (:func:`sample_start_pose`) is moved back against its heading in ``step_m``
+    steps until the terrain under the footprint departs from its best-fit plane by a spread of more
+    than ``contact_spread_m`` (:func:`footprint_fit`: something rises or drops under the rear); the
+    last pose before that is returned, the rear within ``step_m`` of the obstacle. A pose with
+    nothing within ``max_back_m`` behind it (or the region's edge first) is drawn again, up to
+    ``tries`` times. Returns ``(pose, backed)``: ``backed`` is false when no try found an obstacle
+    (then the pose is the last random one, as drawn).
+    """
+    config = config or RunConfig()
+    rng = np.random.default_rng(rng)
+    region = Region(heightmap, config)
+    spec = config.robot_spec
+    steps = np.arange(0.0, max_back_m + 1e-9, step_m)
+    start = sample_start_pose(heightmap, config, rng)
+    for _ in range(tries):
+        c, s = math.cos(start.yaw_rad), math.sin(start.yaw_rad)
+        xs, ys = start.x_m - c * steps, start.y_m - s * steps
+        spread, slope = footprint_fit(heightmap, xs, ys, np.full(len(steps), start.yaw_rad), spec)
+        with np.errstate(invalid="ignore"):
+            touch = np.flatnonzero(~(spread <= contact_spread_m))                # NaN: off the map
+        if len(touch) and touch[0] > 0:
+            k = int(touch[0]) - 1
+            ok = (not region.why_outside(float(xs[k]), float(ys[k])) and spread[k] <= config.start_max_spread_m
+                  and slope[k] <= config.start_max_slope_rad
+                  and all(not region.why_outside(float(x), float(y)) for x, y in zip(xs[:k + 1], ys[:k + 1])))
+            if ok and np.isfinite(spread[touch[0]]):
+                return StartPose(float(xs[k]), float(ys[k]), start.yaw_rad), True
+        start = sample_start_pose(heightmap, config, rng)
+    return start, False

@@ -1,0 +1,129 @@
+"""Open ground ahead of a robot that has just turned away from an obstacle: what the models say.
+
+A planned robot that turns in place next to an obstacle and drives away starts its next move
+with the obstacle right behind it, a pose the training runs (random start poses, then driving
+forward) rarely hold. Issue 18's probe puts it against a 40 cm wall; this benchmark asks the same
+of the synthetic evaluation terrains (never trained on). On each terrain it draws ``--poses``
+*backed* start poses (:func:`travlib.sim.starts.backed_start_pose`: a random start moved back
+against its heading until something rises or drops under the rear, then the last pose before)
+and as many ordinary random ones (:func:`travlib.sim.sample_start_pose`), drives each for ``T``
+plus a margin and labels its first pose as the datasets do (advanced more than ``d`` within ``T``,
+:func:`travlib.sim.labels.traversability_labels`). For both kinds it reports the observed rate
+against the shipped CNN's P and its move probability (planning semantics, with each patch's
+relief), their ECE and AUC, and writes ``benchmarks/results/backed_starts.json``::
+
+    python benchmarks/backed_starts.py [--terrains 10] [--poses 40] [--workers 2]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+RESULTS = ROOT / "benchmarks" / "results" / "backed_starts.json"
+
+
+def terrain_starts(args: tuple[int, int, int]) -> list[dict]:
+    """Backed and random starts on evaluation terrain ``index``, simulated and labelled (one worker's share)."""
+    from travlib.sim import RunConfig, sample_start_pose, simulate_run
+    from travlib.sim.labels import LabelConfig, traversability_labels
+    from travlib.sim.starts import backed_start_pose
+    from travlib.terrain import generate_terrain, terrain_set
+
+    index, poses, seed = args
+    spec = terrain_set("evaluation")[index]
+    hm = generate_terrain(spec)
+    labels = LabelConfig()
+    config = replace(RunConfig(), max_duration_s=labels.horizon_s + 1.0)
+    rng = np.random.default_rng([seed, index])
+    rows = []
+    for _ in range(poses):
+        for kind in ("backed", "random"):
+            if kind == "backed":
+                pose, backed = backed_start_pose(hm, config, rng)
+                if not backed:
+                    continue
+            else:
+                pose = sample_start_pose(hm, config, rng)
+            run = simulate_run(hm, pose, config)
+            if run.excluded:
+                continue
+            progress, label = traversability_labels(run.poses, labels, failed=run.end_reason in ("flipped", "fell"))
+            rows.append({"terrain_index": index, "family": spec.family, "kind": kind, "x_m": pose.x_m,
+                         "y_m": pose.y_m, "yaw_rad": pose.yaw_rad, "label": bool(label[0]),
+                         "progress_m": float(progress[0])})
+    return rows
+
+
+def score(rows: list[dict]) -> None:
+    """Add the shipped CNN's ``p``, ``move`` (planning semantics) and ``relief_m`` to each row."""
+    from travlib.classify import move_proba, patch_relief_m, shipped_model
+    from travlib.patches import extract_patches
+    from travlib.terrain import generate_terrain, terrain_set
+
+    model = shipped_model("cnn")
+    for index in sorted({r["terrain_index"] for r in rows}):
+        hm = generate_terrain(terrain_set("evaluation")[index])
+        mine = [r for r in rows if r["terrain_index"] == index]
+        for r in mine:
+            patch, ok = extract_patches(hm, [r["x_m"]], [r["y_m"]], r["yaw_rad"], model.patch)
+            if not ok[0]:
+                r["p"] = r["move"] = r["relief_m"] = float("nan")
+                continue
+            p = model.predict_proba(patch)
+            relief = patch_relief_m(patch)
+            r["p"], r["move"], r["relief_m"] = float(p[0]), float(move_proba(model, p, relief)[0]), float(relief[0])
+
+
+def summarise(rows: list[dict]) -> dict:
+    from sklearn.metrics import roc_auc_score
+
+    from travlib.metrics import expected_calibration_error
+
+    y = np.array([r["label"] for r in rows], dtype=bool)
+    out = {"starts": len(rows), "observed": round(float(y.mean()), 4) if len(y) else None}
+    for key in ("p", "move"):
+        v = np.array([r[key] for r in rows], dtype=float)
+        ok = np.isfinite(v)
+        out[f"mean_{key}"] = round(float(v[ok].mean()), 4)
+        out[f"ece_{key}"] = round(float(expected_calibration_error(y[ok], v[ok])), 4)
+        out[f"auc_{key}"] = round(float(roc_auc_score(y[ok], v[ok])), 4) if 0 < y[ok].mean() < 1 else None
+        out[f"below_half_{key}"] = round(float(np.mean(v[ok] < 0.5)), 4)
+    return out
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--terrains", type=int, default=10, help="evaluation terrains (the first N)")
+    ap.add_argument("--poses", type=int, default=40, help="starts of each kind per terrain")
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--json", type=Path, default=RESULTS)
+    args = ap.parse_args()
+    t0 = time.perf_counter()
+    with ProcessPoolExecutor(args.workers) as pool:
+        rows = [r for chunk in pool.map(terrain_starts, [(i, args.poses, args.seed) for i in range(args.terrains)])
+                for r in chunk]
+    score(rows)
+    out: dict = {"args": {k: str(v) if isinstance(v, Path) else v for k, v in vars(args).items()}}
+    for kind in ("backed", "random"):
+        mine = [r for r in rows if r["kind"] == kind]
+        out[kind] = {"all": summarise(mine),
+                     "by_family": {f: summarise([r for r in mine if r["family"] == f])
+                                   for f in sorted({r["family"] for r in mine})}}
+        print(kind, json.dumps(out[kind]["all"]), flush=True)
+    out["wall_s"] = round(time.perf_counter() - t0, 1)
+    args.json.parent.mkdir(parents=True, exist_ok=True)
+    args.json.write_text(json.dumps(out, indent=1, sort_keys=True) + "\n")
+    print(f"wrote {args.json} in {out['wall_s']} s")
+
+
+if __name__ == "__main__":
+    main()

@@ -20,7 +20,9 @@ probable path is less probable skipped), since over 6 to 24 m most pairs' fronts
 above 0.1 and the uniform draw alone gives few long easy paths (:func:`travlib.plan.check_plans`, cached) and writes, per map
 and for both pooled, the per-bin table by predicted probability and by length band (under 10,
 10-20, over 20 m), the arrival-rate ECE, the edges' bias by kind (move, turn) and every failure's
-edge kind and predicted probability, into ``benchmarks/results/plan_check_lengths.json``::
+edge kind and predicted probability, and the same scores with every edge corrected by the
+planner's-choice calibration fitted on the other half of the plans (cross-fitted,
+:meth:`travlib.plan.PlanCheck.cross_fitted_predictions`), into ``benchmarks/results/plan_check_lengths.json``::
 
     python benchmarks/plan_check_lengths.py [--paths 135] [--json PATH]
 
@@ -51,7 +53,7 @@ def _records(df: pd.DataFrame) -> list[dict]:
 
 
 def _summary(check) -> dict:
-    from travlib.plan import calibration_summary
+    from travlib.plan import arrival_calibration, calibration_summary
 
     v = check.valid
     by_length = check.calibration_by_length()
@@ -59,6 +61,12 @@ def _summary(check) -> dict:
     for band, t in (by_length.groupby("length_band", sort=False) if len(by_length) else []):
         bands[band] = {"paths": int(t["paths"].sum()), **calibration_summary(t)}
     failed = check.failed_edges()
+    from travlib.metrics import expected_calibration_error
+
+    cross = check.cross_fitted_predictions()
+    arrived = v.set_index("check_id")["arrived"].reindex(cross.index).to_numpy(bool)
+    corrected = {"arrival_ece": float(expected_calibration_error(arrived, cross.to_numpy())) if len(cross) else None,
+                 "calibration": calibration_summary(arrival_calibration(cross.to_numpy(), arrived))}
     return {"paths": int(len(v)), "excluded": int(len(check.results) - len(v)),
             "arrived": float(v["arrived"].mean()) if len(v) else None,
             "mean_predicted": float(v["predicted"].mean()) if len(v) else None,
@@ -69,7 +77,8 @@ def _summary(check) -> dict:
             "edge_bias": json.loads(check.edge_bias().to_json(orient="index", double_precision=4)),
             "failures": {"by_kind": failed["kind"].value_counts().to_dict() if len(failed) else {},
                          "rows": _records(failed)},
-            "simulated_min": float(v["sim_time_s"].sum() / 60) if len(v) else 0.0}
+            "simulated_min": float(v["sim_time_s"].sum() / 60) if len(v) else 0.0,
+            "cross_fitted_correction": corrected}
 
 
 def main() -> None:

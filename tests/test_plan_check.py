@@ -204,3 +204,22 @@ def test_choice_calibration_corrects_over_rated_edges_out_of_sample():
     before = expected_calibration_error(arrived, check.valid["predicted"].to_numpy())
     after = expected_calibration_error(arrived, cross.to_numpy())
     assert after < 0.5 * before
+
+
+def test_a_rotation_succeeds_by_the_labels_rule():
+    poses = np.array([[1.0, 1.0, 0.0], [1.0, 1.0, math.pi / 4]])
+
+    def turned_when_done(rule, start_yaw=0.0):
+        f = PathFollower(poses, FollowConfig(turn_rule=rule), 0.4, 1.0, turn_time_s=10.0)
+        for i, deg in enumerate(np.arange(0.0, 60.0, 0.5)):
+            yaw = start_yaw + math.radians(deg)
+            row = [0.05 * i, 1.0, 1.0, 0, 0, 0, yaw]
+            if f(row) is None:
+                return deg, f.outcome
+        return None, f.outcome
+
+    assert turned_when_done("tolerance") == (39.5, "arrived")        # 6 degrees short of the target
+    assert turned_when_done("label") == (45.0, "arrived")            # the label's 45 degrees
+    assert turned_when_done("label", math.radians(5.0))[0] == 45.0   # from 5 degrees in: 45 more
+    with pytest.raises(Exception, match="turn_rule"):
+        FollowConfig(turn_rule="loose")

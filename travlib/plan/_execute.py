@@ -40,7 +40,7 @@ def execute_plan(heightmap, poses: np.ndarray, config: CheckConfig, run_config=N
     spec = run_config.robot_spec
     follower = PathFollower(poses, config.follow, spec.track_width_m,
                             spec.max_wheel_speed_radps * spec.wheel_radius_m, turn_time,
-                            run_config.sample_period_s)
+                            run_config.sample_period_s, turn_angle_rad=run_config.turn_angle_rad)
     res = simulate_run(heightmap, tuple(float(v) for v in poses[0]), run_config, mode="follow", sim=sim,
                        controller=follower)
     outcome = follower.outcome or res.end_reason

@@ -6,10 +6,11 @@ executes it segment by segment, called at every pose sample of
 :func:`travlib.sim.simulate_run` (``mode="follow"``) with the robot's pose row:
 
 rotation
-    tyre speeds ``-/+ turn_speed_mps`` (the turnability data's command) until the yaw
-    is within ``turn_tolerance_rad`` of the target; it fails if that takes longer than
-    :func:`travlib.sim.turn_window_s` (the turnability label's rule: 45 degrees within
-    4.1 s for the P3-AT).
+    tyre speeds ``-/+ turn_speed_mps`` (the turnability data's command) until the robot
+    has turned by the label's 45 degrees since the rotation began (``turn_rule="label"``;
+    or until the yaw is within ``turn_tolerance_rad`` of the target, ``"tolerance"``); it
+    fails if that takes longer than :func:`travlib.sim.turn_window_s` (the turnability
+    label's rule: 45 degrees within the window, 4.1 s for the P3-AT).
 straight run
     pure pursuit of a point ``lookahead_m`` ahead on the segment: forward tyre speed
     ``speed_mps`` (0.15 m/s), plus a speed difference proportional to the heading error
@@ -55,7 +56,15 @@ class FollowConfig:
         Commanded yaw rate per radian of heading error [1/s] (skid steering reaches
         about half of it).
     turn_tolerance_rad : float
-        A rotation is done within this of its target yaw [rad].
+        With ``turn_rule="tolerance"``: a rotation is done within this of its target yaw [rad].
+    turn_rule : {"label", "tolerance"}
+        When a rotation succeeds. ``"label"`` (default): once the robot has turned by the
+        turnability label's angle (``RunConfig.turn_angle_rad``, 45 degrees) in the commanded
+        direction since the rotation began, the label's own rule, so that executed turns are
+        judged as the turn probabilities were trained; ``"tolerance"``: within
+        ``turn_tolerance_rad`` of the target yaw (39 degrees of a 45-degree turn suffice: looser
+        than the label; the plan checks before issue 18 used it, and their turn edges succeeded
+        about 3 points more often than predicted).
     goal_tolerance_m : float
         Largest distance from the path's end to count as arrived [m].
     stall_time_s, stall_progress_m : float
@@ -74,8 +83,11 @@ class FollowConfig:
     stall_time_s: float = 3.0
     stall_progress_m: float = 0.10
     max_offtrack_m: float = 0.60
+    turn_rule: str = "label"
 
     def __post_init__(self) -> None:
+        if self.turn_rule not in ("label", "tolerance"):
+            raise TravlibError(f"FollowConfig.turn_rule is 'label' or 'tolerance', not {self.turn_rule!r}")
         for name in ("speed_mps", "turn_speed_mps", "lookahead_m", "heading_gain", "turn_tolerance_rad",
                      "goal_tolerance_m", "stall_time_s", "stall_progress_m", "max_offtrack_m"):
             require_positive(getattr(self, name), f"FollowConfig.{name}")
@@ -118,10 +130,12 @@ class PathFollower:
         Longest time a 45-degree rotation may take (:func:`travlib.sim.turn_window_s`).
     sample_period_s : float
         Time between calls [s].
+    turn_angle_rad : float
+        The turnability label's angle (``RunConfig.turn_angle_rad``), for ``turn_rule="label"``.
     """
 
     def __init__(self, poses, config: FollowConfig, track_width_m: float, max_tyre_speed_mps: float,
-                 turn_time_s: float, sample_period_s: float = 0.05):
+                 turn_time_s: float, sample_period_s: float = 0.05, turn_angle_rad: float = math.pi / 4):
         self.poses = np.asarray(poses, dtype=np.float64)
         if self.poses.ndim != 2 or self.poses.shape[1] != 3 or len(self.poses) < 1:
             raise TravlibError("a path to follow needs (M, 3) poses")
@@ -129,6 +143,8 @@ class PathFollower:
         self.half_track = track_width_m / 2
         self.vmax = float(max_tyre_speed_mps)
         self.turn_time_s = float(turn_time_s)
+        self.turn_angle_rad = float(turn_angle_rad)
+        self.turn_from: tuple[float, float] | None = None   # (yaw at the rotation's start, direction)
         self.segments = path_segments(self.poses)
         self.seg = 0
         self.seg_t0 = None
@@ -152,6 +168,7 @@ class PathFollower:
         self.seg += 1
         self.seg_t0 = t
         self.history = []
+        self.turn_from = None
 
     def __call__(self, row):
         t, x, y, yaw = float(row[0]), float(row[1]), float(row[2]), float(row[6])
@@ -164,7 +181,15 @@ class PathFollower:
                 _, edge, target = seg
                 self.edge = edge
                 err = _wrap(target - yaw)
-                if abs(err) <= cfg.turn_tolerance_rad:
+                if self.turn_from is None:
+                    self.turn_from = (yaw, math.copysign(1.0, err))
+                if cfg.turn_rule == "label":
+                    yaw0, sign = self.turn_from
+                    done = sign * _wrap(yaw - yaw0) >= self.turn_angle_rad
+                    err = sign * abs(err) if not done else err   # keep turning the commanded way
+                else:
+                    done = abs(err) <= cfg.turn_tolerance_rad
+                if done:
                     self._next_segment(t)
                     continue
                 if t - self.seg_t0 > self.turn_time_s:

@@ -19,12 +19,16 @@ pairs (``CheckConfig.min_target_probability`` = 0.5: the draw in [0.5, 1], pairs
 probable path is less probable skipped), since over 6 to 24 m most pairs' fronts hold nothing
 above 0.1 and the uniform draw alone gives few long easy paths (:func:`travlib.plan.check_plans`, cached) and writes, per map
 and for both pooled, the per-bin table by predicted probability and by length band (under 10,
-10-20, over 20 m), the arrival-rate ECE, the edges' bias by kind (move, turn) and every failure's
+10-20, over 20 m), the arrival-rate ECE, the edges' bias by kind (move, turn; moves also by whether the robot
+starts them driving or at rest, after a rotation) and every failure's
 edge kind and predicted probability, and the same scores with every edge corrected by the
 planner's-choice calibration fitted on the other half of the plans (cross-fitted,
 :meth:`travlib.plan.PlanCheck.cross_fitted_predictions`), into ``benchmarks/results/plan_check_lengths.json``::
 
     python benchmarks/plan_check_lengths.py [--paths 135] [--json PATH]
+
+About 9 minutes of 2 cores when none of its checks is cached (7.5 hours of simulated driving),
+a minute when all are.
 
 The target (issue 18): every bin with at least 20 paths within 0.1 of its observed arrival rate,
 in each band, and an arrival-rate ECE of at most 0.05.
@@ -75,6 +79,8 @@ def _summary(check) -> dict:
             "arrival_ece": check.arrival_ece(), "calibration": calibration_summary(check.calibration()),
             "bins": _records(check.calibration()), "by_length": bands, "by_length_bins": _records(by_length),
             "edge_bias": json.loads(check.edge_bias().to_json(orient="index", double_precision=4)),
+            "move_bias_by_arrival": json.loads(check.move_bias_by_arrival().to_json(orient="index",
+                                                                                   double_precision=4)),
             "failures": {"by_kind": failed["kind"].value_counts().to_dict() if len(failed) else {},
                          "rows": _records(failed)},
             "simulated_min": float(v["sim_time_s"].sum() / 60) if len(v) else 0.0,

@@ -223,3 +223,18 @@ def test_a_rotation_succeeds_by_the_labels_rule():
     assert turned_when_done("label", math.radians(5.0))[0] == 45.0   # from 5 degrees in: 45 more
     with pytest.raises(Exception, match="turn_rule"):
         FollowConfig(turn_rule="loose")
+
+
+def test_moves_from_rest_are_told_apart():
+    poses = np.array([[0, 0, 0], [0, 0, math.pi / 4], [0.127, 0.127, math.pi / 4], [0.254, 0.254, math.pi / 4]])
+    rows = [{"check_id": i, "poses": poses, "edge_probabilities": np.array([0.9, 0.95, 0.99]), "arrived": ok,
+             "edge_reached": 2 if ok else 1, "excluded": False, "outcome": "arrived" if ok else "stuck",
+             "predicted": 0.9 * 0.95 * 0.99, "min_edge_probability": 0.9, "length_m": 0.36}
+            for i, ok in enumerate([True, False, True, True])]
+    check = PlanCheck(pd.DataFrame(rows), {})
+    e = check.edge_outcomes()
+    assert e.loc[e["edge"] == 1, "from_rest"].all() and not e.loc[e["edge"] == 2, "from_rest"].any()
+    assert e.loc[e["edge"] == 0, "from_rest"].all()                 # the first edge starts at rest
+    by = check.move_bias_by_arrival()
+    assert by.loc["from rest", "edges"] == 4 and by.loc["from rest", "observed"] == pytest.approx(0.75)
+    assert by.loc["driving", "edges"] == 3 and by.loc["driving", "observed"] == 1.0

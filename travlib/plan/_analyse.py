@@ -163,7 +163,9 @@ class PlanCheck:
         return pd.concat(parts, ignore_index=True) if parts else pd.DataFrame()
 
     def edge_outcomes(self) -> pd.DataFrame:
-        """Every attempted edge: ``check_id, edge, kind ("move"/"turn"), probability, succeeded``.
+        """Every attempted edge: ``check_id, edge, kind ("move"/"turn"), probability, succeeded,
+        from_rest`` (the robot starts the edge at rest: the path's first edge, or one after a
+        rotation).
 
         Edges before the one the robot was on when it failed succeeded, that one failed;
         all edges of an arrived path succeeded; later edges are not attempted.
@@ -175,8 +177,8 @@ class PlanCheck:
             last = len(probs) - 1 if r.arrived else min(int(r.edge_reached), len(probs) - 1)
             for e in range(last + 1):
                 rows.append((r.check_id, e, "turn" if turn[e] else "move", float(probs[e]),
-                             bool(r.arrived or e < last)))
-        return pd.DataFrame(rows, columns=["check_id", "edge", "kind", "probability", "succeeded"])
+                             bool(r.arrived or e < last), bool(e == 0 or turn[e - 1])))
+        return pd.DataFrame(rows, columns=["check_id", "edge", "kind", "probability", "succeeded", "from_rest"])
 
     def recalibrated_predictions(self, bins: int = 10) -> pd.Series:
         """Path probabilities recomputed with *observed* edge success rates (in-sample).
@@ -230,6 +232,17 @@ class PlanCheck:
         out = self.edge_outcomes().groupby("kind").agg(edges=("probability", "size"),
                                                        mean_predicted=("probability", "mean"),
                                                        observed=("succeeded", "mean"))
+        out["observed - predicted"] = out["observed"] - out["mean_predicted"]
+        return out
+
+    def move_bias_by_arrival(self) -> pd.DataFrame:
+        """:meth:`edge_bias` of the move edges split by how the robot starts them (index
+        ``"driving"``: after a move; ``"from rest"``: the path's first edge or one after a rotation,
+        the state a turn in place leaves)."""
+        e = self.edge_outcomes()
+        e = e[e["kind"] == "move"].assign(arrival=lambda d: np.where(d["from_rest"], "from rest", "driving"))
+        out = e.groupby("arrival").agg(edges=("probability", "size"), mean_predicted=("probability", "mean"),
+                                       observed=("succeeded", "mean"))
         out["observed - predicted"] = out["observed"] - out["mean_predicted"]
         return out
 

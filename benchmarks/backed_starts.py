@@ -31,7 +31,8 @@ RESULTS = ROOT / "benchmarks" / "results" / "backed_starts.json"
 
 
 def terrain_starts(args: tuple[int, int, int]) -> list[dict]:
-    """Backed and random starts on evaluation terrain ``index``, simulated and labelled (one worker's share)."""
+    """Backed and random starts on evaluation terrain ``index``, simulated and labelled (one worker's
+    share)."""
     from travlib.sim import RunConfig, sample_start_pose, simulate_run
     from travlib.sim.labels import LabelConfig, traversability_labels
     from travlib.sim.starts import backed_start_pose
@@ -55,7 +56,8 @@ def terrain_starts(args: tuple[int, int, int]) -> list[dict]:
             run = simulate_run(hm, pose, config)
             if run.excluded:
                 continue
-            progress, label = traversability_labels(run.poses, labels, failed=run.end_reason in ("flipped", "fell"))
+            failed = run.end_reason in ("flipped", "fell")
+            progress, label = traversability_labels(run.poses, labels, failed=failed)
             rows.append({"terrain_index": index, "family": spec.family, "kind": kind, "x_m": pose.x_m,
                          "y_m": pose.y_m, "yaw_rad": pose.yaw_rad, "label": bool(label[0]),
                          "progress_m": float(progress[0])})
@@ -79,7 +81,8 @@ def score(rows: list[dict]) -> None:
                 continue
             p = model.predict_proba(patch)
             relief = patch_relief_m(patch)
-            r["p"], r["move"], r["relief_m"] = float(p[0]), float(move_proba(model, p, relief)[0]), float(relief[0])
+            r["p"], r["relief_m"] = float(p[0]), float(relief[0])
+            r["move"] = float(move_proba(model, p, relief)[0])
 
 
 def summarise(rows: list[dict]) -> dict:
@@ -109,8 +112,8 @@ def main() -> None:
     args = ap.parse_args()
     t0 = time.perf_counter()
     with ProcessPoolExecutor(args.workers) as pool:
-        rows = [r for chunk in pool.map(terrain_starts, [(i, args.poses, args.seed) for i in range(args.terrains)])
-                for r in chunk]
+        tasks = [(i, args.poses, args.seed) for i in range(args.terrains)]
+        rows = [r for chunk in pool.map(terrain_starts, tasks) for r in chunk]
     score(rows)
     out: dict = {"args": {k: str(v) if isinstance(v, Path) else v for k, v in vars(args).items()}}
     for kind in ("backed", "random"):

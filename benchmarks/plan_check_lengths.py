@@ -17,13 +17,15 @@ executes ``--paths`` plans on each (135: 405 in all, issue 18's 400): half drawn
 draws them (the path of each pair's front nearest to a uniform draw in [0, 1]), half among easy
 pairs (``CheckConfig.min_target_probability`` = 0.5: the draw in [0.5, 1], pairs whose most
 probable path is less probable skipped), since over 6 to 24 m most pairs' fronts hold nothing
-above 0.1 and the uniform draw alone gives few long easy paths (:func:`travlib.plan.check_plans`, cached) and writes, per map
+above 0.1 and the uniform draw alone gives few long easy paths (:func:`travlib.plan.check_plans`,
+cached) and writes, per map
 and for both pooled, the per-bin table by predicted probability and by length band (under 10,
 10-20, over 20 m), the arrival-rate ECE, the edges' bias by kind (move, turn; moves also by whether the robot
 starts them driving or at rest, after a rotation) and every failure's
 edge kind and predicted probability, and the same scores with every edge corrected by the
 planner's-choice calibration fitted on the other half of the plans (cross-fitted,
-:meth:`travlib.plan.PlanCheck.cross_fitted_predictions`), into ``benchmarks/results/plan_check_lengths.json``::
+:meth:`travlib.plan.PlanCheck.cross_fitted_predictions`), into
+``benchmarks/results/plan_check_lengths.json``::
 
     python benchmarks/plan_check_lengths.py [--paths 135] [--json PATH]
 
@@ -48,8 +50,8 @@ ROOT = Path(__file__).resolve().parents[1]
 RESULTS = ROOT / "benchmarks" / "results" / "plan_check_lengths.json"
 
 #: The synthetic maps: terrains 30 m on a side at the training terrains' 10 m / 512 px.
-SYNTHETIC = {family: {"family": family, "seed": 918_273, "size_px": 1536, "side_m": 30.0, "label": "long-check"}
-             for family in ("holes", "bumps")}
+SYNTHETIC = {family: {"family": family, "seed": 918_273, "size_px": 1536, "side_m": 30.0,
+                      "label": "long-check"} for family in ("holes", "bumps")}
 
 
 def _records(df: pd.DataFrame) -> list[dict]:
@@ -69,7 +71,8 @@ def _summary(check) -> dict:
 
     cross = check.cross_fitted_predictions()
     arrived = v.set_index("check_id")["arrived"].reindex(cross.index).to_numpy(bool)
-    corrected = {"arrival_ece": float(expected_calibration_error(arrived, cross.to_numpy())) if len(cross) else None,
+    ece = float(expected_calibration_error(arrived, cross.to_numpy())) if len(cross) else None
+    corrected = {"arrival_ece": ece,
                  "calibration": calibration_summary(arrival_calibration(cross.to_numpy(), arrived))}
     return {"paths": int(len(v)), "excluded": int(len(check.results) - len(v)),
             "arrived": float(v["arrived"].mean()) if len(v) else None,
@@ -101,11 +104,12 @@ def main() -> None:
     args = ap.parse_args()
     t0 = time.perf_counter()
     sources = {"quarry": "quarry", **{k: generate_terrain(TerrainConfig(**v)) for k, v in SYNTHETIC.items()}}
-    maps = {k: planning_map("quarry")[0] if k == "quarry" else dense_map(v, None, None, 32, 0.1, progress=True)
-            for k, v in sources.items()}
+    maps = {k: planning_map("quarry")[0] if k == "quarry" else
+            dense_map(v, None, None, 32, 0.1, progress=True) for k, v in sources.items()}
     def config(n: int, seed: int, easy: float) -> CheckConfig:
-        return CheckConfig(n_paths=n, seed=seed, min_distance_m=args.min_distance, max_distance_m=args.max_distance,
-                           max_length_m=args.max_length, min_target_probability=easy)
+        return CheckConfig(n_paths=n, seed=seed, min_distance_m=args.min_distance,
+                           max_distance_m=args.max_distance, max_length_m=args.max_length,
+                           min_target_probability=easy)
 
     halves = ((args.paths - args.paths // 2, 18, 0.0), (args.paths // 2, 19, 0.5))
     out: dict = {"config": {"paths_per_map": args.paths, "min_distance_m": args.min_distance,
@@ -117,8 +121,9 @@ def main() -> None:
     for name, tmap in maps.items():
         t = time.perf_counter()
         parts = [check_plans(sources[name], tmap, config(*h), progress=True) for h in halves]
-        checks[name] = PlanCheck(pd.concat([c.results.assign(check_id=c.results["check_id"].astype(str) + f"/{i}")
-                                            for i, c in enumerate(parts)], ignore_index=True), {})
+        tagged = [c.results.assign(check_id=c.results["check_id"].astype(str) + f"/{i}")
+                  for i, c in enumerate(parts)]
+        checks[name] = PlanCheck(pd.concat(tagged, ignore_index=True), {})
         out[name] = {**_summary(checks[name]), "wall_s": round(time.perf_counter() - t, 1),
                      "easy_half": _summary(parts[1])["calibration"]}
         print(name, json.dumps({k: out[name][k] for k in ("paths", "arrived", "mean_predicted", "arrival_ece",

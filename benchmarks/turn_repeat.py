@@ -51,7 +51,8 @@ def terrain_draws(args: tuple[int, int, int, int]) -> list[dict]:
     spec = terrain_set("evaluation")[index]
     hm = generate_terrain(spec)
     base = RunConfig()
-    configs = [replace(base, physics=replace(base.physics, ground_texture_seed=base.physics.ground_texture_seed + d))
+    seed0 = base.physics.ground_texture_seed
+    configs = [replace(base, physics=replace(base.physics, ground_texture_seed=seed0 + d))
                for d in range(draws)]
     rng = np.random.default_rng([seed, index])
     rows = []
@@ -87,7 +88,7 @@ def summarise(rows: list[dict], model_p: np.ndarray | None, rng: np.random.Gener
             by_draws[str(m)] = _auc(y, scores.ravel())
     out = {"poses": int(n), "draws": int(k), "turnable_fraction": round(float(y.mean()), 4),
            "agreement": round(agree, 4), "oracle_auc": _auc(y, loo), "oracle_auc_by_draws": by_draws,
-           "poses_always_or_never": round(float(np.mean((lab.min(1) == lab.max(1)))), 4)}
+           "poses_always_or_never": round(float(np.mean(lab.min(1) == lab.max(1))), 4)}
     if model_p is not None:
         out["model_auc"] = _auc(y, np.repeat(model_p, k))
         out["model_auc_first_draw"] = _auc(lab[:, 0].astype(bool), model_p)

@@ -226,7 +226,8 @@ def test_a_rotation_succeeds_by_the_labels_rule():
 
 
 def test_moves_from_rest_are_told_apart():
-    poses = np.array([[0, 0, 0], [0, 0, math.pi / 4], [0.127, 0.127, math.pi / 4], [0.254, 0.254, math.pi / 4]])
+    poses = np.array([[0, 0, 0], [0, 0, math.pi / 4], [0.127, 0.127, math.pi / 4],
+                      [0.254, 0.254, math.pi / 4]])
     rows = [{"check_id": i, "poses": poses, "edge_probabilities": np.array([0.9, 0.95, 0.99]), "arrived": ok,
              "edge_reached": 2 if ok else 1, "excluded": False, "outcome": "arrived" if ok else "stuck",
              "predicted": 0.9 * 0.95 * 0.99, "min_edge_probability": 0.9, "length_m": 0.36}

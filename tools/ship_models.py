@@ -118,7 +118,8 @@ def refit_planning(training, out_dir: Path) -> dict:
     write_json(path.with_suffix(".card.json"), model.card)
     return {"kind": "cnn", "file": str(path), "planning_n": planning.get("n"),
             "ece_after": planning.get("ece_after"), "ece_after_before_refit": before.get("ece_after"),
-            "smooth": {k: v for k, v in (planning.get("smooth") or {}).items() if k not in ("knots_p", "knots_q")}}
+            "smooth": {k: v for k, v in (planning.get("smooth") or {}).items()
+                       if k not in ("knots_p", "knots_q")}}
 
 
 def main(argv=None) -> int:
@@ -145,7 +146,8 @@ def main(argv=None) -> int:
         ap.error(f"profile {current_profile().name!r}: models not trained at the paper profile must be "
                  "marked --provisional WHY")
     if args.refit_planning:
-        print(json.dumps(refit_planning(resolve_dataset(args.training, progress=True), args.out), sort_keys=True))
+        summary = refit_planning(resolve_dataset(args.training, progress=True), args.out)
+        print(json.dumps(summary, sort_keys=True))
         return 0
     for kind in args.kinds:
         train, evals = (args.training, args.evaluation) if kind == "cnn" else (args.training_turn,

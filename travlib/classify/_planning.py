@@ -67,8 +67,8 @@ __all__ = ["PLANNING_METHOD", "SMOOTH_RELIEF_WHEEL_FRACTION", "apply_planning_ca
 
 PLANNING_METHOD = ("isotonic regression of the label of arrival samples (moving over the previous T, or "
                    "at the start of their run) of the held-out terrains on the calibrated P; Laplace "
-                   "estimate per block; linear between knots; smooth patches (relief at most a tenth of the wheel radius) "
-                   "mapped on their own")
+                   "estimate per block; linear between knots; smooth patches (relief at most a tenth of the "
+                   "wheel radius) mapped on their own")
 
 #: A patch is smooth when its relief (:func:`patch_relief_m`) is at most this fraction of the robot's wheel
 #: radius (module docstring).
@@ -76,9 +76,9 @@ SMOOTH_RELIEF_WHEEL_FRACTION = 0.1
 
 
 def smooth_relief_m(robot=None) -> float:
-    """The relief [m] at or below which a patch is smooth for ``robot`` (a :class:`~travlib.sim.RobotSpec` or a
-    registered robot's name; default: the simulation's): :data:`SMOOTH_RELIEF_WHEEL_FRACTION` of its wheel
-    radius."""
+    """The relief [m] at or below which a patch is smooth for ``robot`` (a :class:`~travlib.sim.RobotSpec`
+    or a registered robot's name; default: the simulation's): :data:`SMOOTH_RELIEF_WHEEL_FRACTION` of its
+    wheel radius."""
     from ..sim import RunConfig
     from ..sim.robots import get_robot
 
@@ -224,8 +224,8 @@ def planning_card(p, y, fitted_on, *, relief_m=None, smooth_relief_m: float | No
     if smooth.any():
         sp, sq = fit_planning_calibration(p[smooth], y[smooth], min_block=min_block, one_class=True)
         entry["smooth"] = {"relief_max_m": float(smooth_relief_m),
-                           "relief_rule": "RMS deviation of the patch's inscribed disc from its plane at most "
-                                          f"{SMOOTH_RELIEF_WHEEL_FRACTION:g} x the wheel radius",
+                           "relief_rule": "RMS deviation of the patch's inscribed disc from its plane at "
+                                          f"most {SMOOTH_RELIEF_WHEEL_FRACTION:g} x the wheel radius",
                            "n": int(smooth.sum()), "positive_fraction": float(y[smooth].mean()),
                            "p_min": float(np.min(p[smooth])),
                            "knots_p": [float(v) for v in sp], "knots_q": [float(v) for v in sq]}

@@ -14,8 +14,8 @@ import pandas as pd
 from ..metrics import reliability_curve, wilson_interval
 from ._graph import is_turn
 
-__all__ = ["LENGTH_BANDS_M", "PlanCheck", "apply_choice_calibration", "arrival_calibration", "calibration_summary",
-           "choice_calibration", "winners_curse"]
+__all__ = ["LENGTH_BANDS_M", "PlanCheck", "apply_choice_calibration", "arrival_calibration",
+           "calibration_summary", "choice_calibration", "winners_curse"]
 
 #: Length bands of the plan check's per-length table [m] (issue 18: under 10, 10 to 20, over 20).
 LENGTH_BANDS_M = (0.0, 10.0, 20.0, math.inf)
@@ -178,7 +178,8 @@ class PlanCheck:
             for e in range(last + 1):
                 rows.append((r.check_id, e, "turn" if turn[e] else "move", float(probs[e]),
                              bool(r.arrived or e < last), bool(e == 0 or turn[e - 1])))
-        return pd.DataFrame(rows, columns=["check_id", "edge", "kind", "probability", "succeeded", "from_rest"])
+        return pd.DataFrame(rows, columns=["check_id", "edge", "kind", "probability", "succeeded",
+                                           "from_rest"])
 
     def recalibrated_predictions(self, bins: int = 10) -> pd.Series:
         """Path probabilities recomputed with *observed* edge success rates (in-sample).
@@ -208,9 +209,10 @@ class PlanCheck:
     def corrected_predictions(self, calibration: dict) -> pd.Series:
         """Path probabilities with every edge corrected by ``calibration`` (:func:`choice_calibration`),
         indexed by ``check_id``."""
-        return pd.Series({r.check_id: float(np.prod(apply_choice_calibration(calibration, r.edge_probabilities,
-                                                                              is_turn(r.poses))))
-                          for r in self.valid.itertuples()}, name="corrected", dtype=float)
+        out = {r.check_id: float(np.prod(apply_choice_calibration(calibration, r.edge_probabilities,
+                                                                  is_turn(r.poses))))
+               for r in self.valid.itertuples()}
+        return pd.Series(out, name="corrected", dtype=float)
 
     def cross_fitted_predictions(self, folds: int = 2, min_block: int = 50) -> pd.Series:
         """Out-of-sample corrected path probabilities: the plans split into ``folds`` by their position,

@@ -74,7 +74,8 @@ class _CheckKey:
 
 
 def _heightmap_key(heightmap) -> tuple[str, object]:
-    """``(key, heightmap or name)``: a registered map's name, or a Heightmap's name and a hash of its heights."""
+    """``(key, heightmap or name)``: a registered map's name, or a Heightmap's name and a hash of its
+    heights."""
     if isinstance(heightmap, str):
         return heightmap, heightmap
     h = hashlib.sha256(np.ascontiguousarray(heightmap.heights_m).tobytes())

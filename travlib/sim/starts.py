@@ -192,7 +192,8 @@ def sample_start_pose(heightmap: Heightmap, config: RunConfig | None = None,
 
 def backed_start_pose(heightmap: Heightmap, config: RunConfig | None = None,
                       rng: int | np.random.Generator | None = None, *, contact_spread_m: float = 0.05,
-                      max_back_m: float = 1.0, step_m: float = 0.02, tries: int = 100) -> tuple[StartPose, bool]:
+                      max_back_m: float = 1.0, step_m: float = 0.02,
+                      tries: int = 100) -> tuple[StartPose, bool]:
     """A start pose with an obstacle right behind the robot, facing away from it: the pose a turn in
     place next to an obstacle leaves a planned robot in (issue 18's "rear against a wall").
 
@@ -218,9 +219,9 @@ def backed_start_pose(heightmap: Heightmap, config: RunConfig | None = None,
             touch = np.flatnonzero(~(spread <= contact_spread_m))                # NaN: off the map
         if len(touch) and touch[0] > 0:
             k = int(touch[0]) - 1
-            ok = (not region.why_outside(float(xs[k]), float(ys[k])) and spread[k] <= config.start_max_spread_m
-                  and slope[k] <= config.start_max_slope_rad
-                  and all(not region.why_outside(float(x), float(y)) for x, y in zip(xs[:k + 1], ys[:k + 1])))
+            inside = all(not region.why_outside(float(x), float(y))
+                         for x, y in zip(xs[:k + 1], ys[:k + 1], strict=True))
+            ok = inside and spread[k] <= config.start_max_spread_m and slope[k] <= config.start_max_slope_rad
             if ok and np.isfinite(spread[touch[0]]):
                 return StartPose(float(xs[k]), float(ys[k]), start.yaw_rad), True
         start = sample_start_pose(heightmap, config, rng)

@@ -82,6 +82,8 @@ def test_generated_urdf_loads_with_the_spec_geometry(wheel_shape):
             assert hi[2] == pytest.approx(spec.height_m, abs=0.02)
         with pytest.raises(TravlibError, match="limit"):
             sim.drive(robot, 10.0, 10.0)
+        at_limit = spec.max_wheel_speed_radps * spec.wheel_radius_m * (1 + 1e-15)   # rounds above it
+        sim.drive(robot, at_limit, -at_limit)                             # the limit itself is allowed
 
 
 def test_a_second_robot_by_config_alone(monkeypatch):

@@ -178,9 +178,10 @@ class Simulator:
         r = robot.spec.wheel_radius_m
         wl, wr = left_mps / r, right_mps / r
         limit = robot.spec.max_wheel_speed_radps
-        if max(abs(wl), abs(wr)) > limit:
+        if max(abs(wl), abs(wr)) > limit * (1.0 + 1e-9):  # a command at the limit may round above it
             raise TravlibError(f"wheel speed {max(abs(wl), abs(wr)):.3g} rad/s is above robot "
                                f"{robot.spec.name!r}'s limit of {limit} rad/s")
+        wl, wr = (min(max(w, -limit), limit) for w in (wl, wr))
         joints = list(robot.left_joints + robot.right_joints)
         speeds = [wl] * len(robot.left_joints) + [wr] * len(robot.right_joints)
         self.client.setJointMotorControlArray(

@@ -59,7 +59,7 @@ def _records(df: pd.DataFrame) -> list[dict]:
 
 
 def _summary(check) -> dict:
-    from travlib.plan import arrival_calibration, calibration_summary
+    from travlib.plan import calibration_summary
 
     v = check.valid
     by_length = check.calibration_by_length()
@@ -67,13 +67,8 @@ def _summary(check) -> dict:
     for band, t in (by_length.groupby("length_band", sort=False) if len(by_length) else []):
         bands[band] = {"paths": int(t["paths"].sum()), **calibration_summary(t)}
     failed = check.failed_edges()
-    from travlib.metrics import expected_calibration_error
-
-    cross = check.cross_fitted_predictions()
-    arrived = v.set_index("check_id")["arrived"].reindex(cross.index).to_numpy(bool)
-    ece = float(expected_calibration_error(arrived, cross.to_numpy())) if len(cross) else None
-    corrected = {"arrival_ece": ece,
-                 "calibration": calibration_summary(arrival_calibration(cross.to_numpy(), arrived))}
+    corrected = {"arrival_ece": check.arrival_ece(predictor="cross_fitted"),
+                 "calibration": calibration_summary(check.calibration("cross_fitted"))}
     return {"paths": int(len(v)), "excluded": int(len(check.results) - len(v)),
             "arrived": float(v["arrived"].mean()) if len(v) else None,
             "mean_predicted": float(v["predicted"].mean()) if len(v) else None,

@@ -70,7 +70,7 @@ def _auc(y: np.ndarray, s: np.ndarray) -> float | None:
     return float(roc_auc_score(y, s)) if 0 < y.mean() < 1 else None
 
 
-def summarise(rows: list[dict], model_p: np.ndarray | None, rng: np.random.Generator) -> dict:
+def summarise(rows: list[dict], model_p: np.ndarray | None) -> dict:
     lab = np.array([r["labels"] for r in rows], dtype=float)            # (poses, draws)
     n, k = lab.shape
     y = lab.ravel().astype(bool)
@@ -138,13 +138,12 @@ def main() -> None:
     keep = np.isfinite(p)
     rows = [r for r, ok in zip(rows, keep, strict=True) if ok]
     p = p[keep]
-    rng = np.random.default_rng(args.seed)
     out: dict = {"args": {k: str(v) if isinstance(v, Path) else v for k, v in vars(args).items()},
-                 "all": summarise(rows, p, rng), "by_family": {}}
+                 "all": summarise(rows, p), "by_family": {}}
     fam = np.array([r["family"] for r in rows])
     for f in sorted(set(fam)):
         sel = np.flatnonzero(fam == f)
-        out["by_family"][f] = summarise([rows[i] for i in sel], p[sel], rng)
+        out["by_family"][f] = summarise([rows[i] for i in sel], p[sel])
     out["wall_s"] = round(time.perf_counter() - t0, 1)
     args.json.parent.mkdir(parents=True, exist_ok=True)
     args.json.write_text(json.dumps(out, indent=1, sort_keys=True) + "\n")

@@ -204,6 +204,8 @@ def test_choice_calibration_corrects_over_rated_edges_out_of_sample():
     before = expected_calibration_error(arrived, check.valid["predicted"].to_numpy())
     after = expected_calibration_error(arrived, cross.to_numpy())
     assert after < 0.5 * before
+    assert check.arrival_ece(predictor="cross_fitted") == pytest.approx(after)
+    assert check.calibration("cross_fitted")["paths"].sum() == len(cross)
 
 
 def test_a_rotation_succeeds_by_the_labels_rule():

@@ -123,6 +123,14 @@ def apply_choice_calibration(calibration: dict, probability, turn) -> np.ndarray
     return out
 
 
+def _bias(edges: pd.DataFrame, by: str) -> pd.DataFrame:
+    """Per group ``by`` of attempted ``edges``: count, mean prediction, observed rate, their difference."""
+    out = edges.groupby(by).agg(edges=("probability", "size"), mean_predicted=("probability", "mean"),
+                                observed=("succeeded", "mean"))
+    out["observed - predicted"] = out["observed"] - out["mean_predicted"]
+    return out
+
+
 @dataclass(frozen=True, eq=False)
 class PlanCheck:
     """The executed plans of :func:`check_plans` (one row per path in ``results``)."""
@@ -135,20 +143,29 @@ class PlanCheck:
         """The results without excluded runs (physics failures)."""
         return self.results[~self.results["excluded"]]
 
-    def calibration(self, predictor: str = "predicted", **kw) -> pd.DataFrame:
-        """:func:`arrival_calibration` of ``predictor``: a column (e.g. ``min_edge_probability``), or
-        ``"recalibrated"`` (:meth:`recalibrated_predictions`)."""
+    def _scores(self, predictor: str) -> np.ndarray:
+        """Path probabilities of ``predictor`` in the order of :attr:`valid`: a column (e.g.
+        ``min_edge_probability``), ``"recalibrated"`` (:meth:`recalibrated_predictions`) or
+        ``"cross_fitted"`` (:meth:`cross_fitted_predictions`)."""
         v = self.valid
-        p = (self.recalibrated_predictions().reindex(v["check_id"]).to_numpy() if predictor == "recalibrated"
-             else v[predictor])
-        return arrival_calibration(p, v["arrived"], **kw)
+        derived = {"recalibrated": self.recalibrated_predictions,
+                   "cross_fitted": self.cross_fitted_predictions}
+        if predictor in derived:
+            return derived[predictor]().reindex(v["check_id"]).to_numpy(float)
+        return v[predictor].to_numpy(float)
 
-    def arrival_ece(self, bins: int = 10) -> float:
-        """Expected calibration error of the path probabilities against the arrivals (equal-width bins)."""
+    def calibration(self, predictor: str = "predicted", **kw) -> pd.DataFrame:
+        """:func:`arrival_calibration` of ``predictor`` (a column, ``"recalibrated"`` or
+        ``"cross_fitted"``)."""
+        return arrival_calibration(self._scores(predictor), self.valid["arrived"], **kw)
+
+    def arrival_ece(self, bins: int = 10, predictor: str = "predicted") -> float:
+        """Expected calibration error of the path probabilities of ``predictor`` (as in
+        :meth:`calibration`) against the arrivals (equal-width bins)."""
         from ..metrics import expected_calibration_error
 
         v = self.valid
-        return float(expected_calibration_error(v["arrived"].to_numpy(bool), v["predicted"].to_numpy(float),
+        return float(expected_calibration_error(v["arrived"].to_numpy(bool), self._scores(predictor),
                                                 n_bins=bins)) if len(v) else math.nan
 
     def calibration_by_length(self, bands_m=LENGTH_BANDS_M, **kw) -> pd.DataFrame:
@@ -231,11 +248,7 @@ class PlanCheck:
     def edge_bias(self) -> pd.DataFrame:
         """Per kind of edge (index ``"move"``, ``"turn"``): ``edges`` attempted, their ``mean_predicted``
         probability, the ``observed`` success rate and ``observed - predicted``."""
-        out = self.edge_outcomes().groupby("kind").agg(edges=("probability", "size"),
-                                                       mean_predicted=("probability", "mean"),
-                                                       observed=("succeeded", "mean"))
-        out["observed - predicted"] = out["observed"] - out["mean_predicted"]
-        return out
+        return _bias(self.edge_outcomes(), "kind")
 
     def move_bias_by_arrival(self) -> pd.DataFrame:
         """:meth:`edge_bias` of the move edges split by how the robot starts them (index
@@ -243,10 +256,7 @@ class PlanCheck:
         the state a turn in place leaves)."""
         e = self.edge_outcomes()
         e = e[e["kind"] == "move"].assign(arrival=lambda d: np.where(d["from_rest"], "from rest", "driving"))
-        out = e.groupby("arrival").agg(edges=("probability", "size"), mean_predicted=("probability", "mean"),
-                                       observed=("succeeded", "mean"))
-        out["observed - predicted"] = out["observed"] - out["mean_predicted"]
-        return out
+        return _bias(e, "arrival")
 
     def verdict(self, **calibration_kw) -> dict:
         """Whether the paths are calibrated and, if not, what is at fault (chapter 8's reading).

@@ -124,7 +124,7 @@ def check_plans(heightmap_name, tmap, config: CheckConfig = CheckConfig(), worke
         if recording:
             from ._rerun import log_checks
 
-            log_checks(folder / "recording.rrd", hm, done, recording_id=f"plan-check-{name.split('@')[0]}")
+            log_checks(folder / "recording.rrd", hm, done, recording_id=f"plan-check-{hm.name or name}")
 
     folder = cached("plan_checks", key, build, heightmap=name,
                     map_cards=tmap.cards)

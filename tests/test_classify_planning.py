@@ -100,3 +100,28 @@ def test_smooth_patches_get_their_own_map_within_its_support():
     assert card["ece_after"] < card["ece_before"]
     few = planning_card(smooth_p[:150], y[:150], ["t/a"], relief_m=relief[:150], smooth_relief_m=0.0085)
     assert "smooth" not in few                                  # too few of one stratum: one map
+
+
+def test_starts_from_rest_get_their_own_map_and_smooth_ground_keeps_its_own():
+    rng = np.random.default_rng(2)
+    n = 6000
+    p = rng.uniform(0.0, 1.0, n)
+    rest = rng.random(n) < 0.1
+    relief = np.where(rng.random(n) < 0.2, 0.002, 0.05)
+    y = np.where(relief < 0.01, rng.random(n) < 0.9995, rng.random(n) < np.where(rest, 0.8 * p, p))
+    p = np.where(relief < 0.01, 0.6 + 0.4 * p, p)
+    card = planning_card(p, y, ["t/a"], relief_m=relief, smooth_relief_m=0.0085, from_rest=rest)
+    fr = card["from_rest"]
+    assert fr["n"] == int((rest & (relief > 0.01)).sum())        # smooth starts stay in the smooth map
+    q_drive, q_rest = (apply_planning_calibration(card, [0.5, 0.9, 0.95], [0.05, 0.05, 0.002], from_rest=r)
+                       for r in (False, True))
+    assert q_rest[0] < q_drive[0] - 0.05 and q_rest[1] < q_drive[1] - 0.1   # rough ground: lower from rest
+    assert q_rest[2] == pytest.approx(q_drive[2]) and q_rest[2] > 0.995    # a plane: smooth map either way
+    assert fr["ece_after"] < 0.1
+    mixed = apply_planning_calibration(card, [0.9, 0.9], [0.05, 0.05], from_rest=np.array([False, True]))
+    assert mixed == pytest.approx([q_drive[1], q_rest[1]])
+    few = planning_card(p, y, ["t/a"], from_rest=rest & (np.arange(n) < 400))
+    assert "from_rest" not in few                               # too few starts: one map for both
+    old = planning_card(p, y, ["t/a"])
+    assert "from_rest" not in old and apply_planning_calibration(old, [0.9], from_rest=True) == \
+        pytest.approx(apply_planning_calibration(old, [0.9]))

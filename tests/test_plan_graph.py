@@ -148,3 +148,35 @@ def test_planning_semantics_directions_and_feasible_poses_of_the_map():
     assert g.succ[int(g.node_index(2, 0, 1)), MOVE] == -1         # nor a move
     old = PlanningGraph.from_map(base)                            # without them: prob and one turn array
     assert old.edge_prob[n, MOVE] == pytest.approx(0.5) and old.edge_prob[n, TURN_CW] == pytest.approx(0.9)
+
+
+def test_a_map_of_moves_from_rest_gives_driving_and_at_rest_nodes():
+    """With ``move_prob_rest`` every pose has a driving and an at-rest node: the start is at rest,
+    a move leads to a driving node and a rotation to an at-rest one, and each kind of node moves with
+    its own probability."""
+    from dataclasses import replace
+
+    from travlib.plan import most_probable_path, reachability
+
+    base = grid_map(np.full((8, 3, 5), 0.5), np.full((3, 5), 0.9))
+    tmap = replace(base, move_prob=np.full(base.prob.shape, 0.99, np.float32),
+                   move_prob_rest=np.full(base.prob.shape, 0.9, np.float32))
+    g = PlanningGraph.from_map(tmap)
+    assert g.layers == 2 and g.n_nodes == 2 * 8 * 3 * 5 and g.n_poses == 8 * 3 * 5
+    s = g.start_node(0.09, 0.27, 0.0)
+    assert g.at_rest(s) and s == int(g.node_index(0, 1, 0, at_rest=True))
+    t = int(g.succ[s, MOVE])
+    assert not g.at_rest(t) and g.edge_prob[s, MOVE] == pytest.approx(0.9)
+    assert g.edge_prob[t, MOVE] == pytest.approx(0.99)
+    r = int(g.succ[t, TURN_CCW])
+    assert g.at_rest(r) and g.edge_prob[r, MOVE] == pytest.approx(0.9)
+    assert tuple(int(v) for v in g.node_hyx(r)) == (1, 1, 1)
+    assert np.allclose(g.poses([t]), g.poses([int(g.node_index(0, 1, 1))]))
+    assert len(g.goal_nodes(0.81, 0.27)) == 16                    # 8 headings x 2 states
+    path = most_probable_path(g, s, (0.81, 0.27))
+    assert path.probability == pytest.approx(0.9 * 0.99 ** 3)     # one start from rest, three driving
+    assert reachability(g, s).shape == (3, 5)
+    one = PlanningGraph.from_map(replace(tmap, move_prob_rest=None))
+    assert one.layers == 1 and not one.at_rest(one.start_node(0.09, 0.27, 0.0))
+    assert most_probable_path(one, one.start_node(0.09, 0.27, 0.0), (0.81, 0.27)).probability == \
+        pytest.approx(0.99 ** 4)

@@ -13,6 +13,7 @@ key                    shape, dtype     meaning
 ``x_m``, ``y_m``       (C,), (R,) f8    cell centres [m] in the heightmap's frame
 ``turn_prob``          (R, C) f4        P(turning in place by 45 degrees succeeds)
 ``move_prob``          (K, R, C) f4     P(a planned move along ``yaw_rad[k]`` succeeds) (optional)
+``move_prob_rest``     (K, R, C) f4     the same for a move started at rest (optional)
 ``cards``              JSON text        ``{"model": card, "turn_model": card}`` (optional)
 ``lattice_yaw_rad``    (K,) f8          the pose lattice's angle per heading (optional)
 ``pixel_m``            ()               the lattice's spacing [m] (optional, 0.02)
@@ -30,7 +31,9 @@ key                    shape, dtype     meaning
 every pose of the training runs); ``move_prob`` is the same model's output with *planning semantics*
 (the robot arrives at the pose driving, or at rest after a turn: :mod:`travlib.classify._planning`),
 what the planner multiplies. A map without it (older files, models without a ``planning`` card entry)
-plans on ``prob``.
+plans on ``prob``. ``move_prob_rest`` is the move probability of a robot that starts the move at rest
+(the path's start, or after a turn in place: the card's ``planning["from_rest"]`` map); a map without
+it plans every move as if the robot were driving.
 
 Where a cell's patch is taken: the pose of cell ``(r, c)`` at heading ``k`` is the half-point
 of the square lattice of angle ``lattice_yaw_rad[k]`` and spacing ``pixel_m`` nearest to the
@@ -135,6 +138,9 @@ class TraversabilityMap:
         ``(Kt, R, C)`` bool, the robot's footprint fits the terrain at the cell's centre facing
         ``turn_yaw_rad[k]`` (:func:`travlib.mapping.feasible_poses`); the planner drops the poses
         where it does not. ``None``: not tested.
+    move_prob_rest : numpy.ndarray or None
+        ``(K, R, C)`` float32, like ``move_prob`` for a move the robot starts at rest (after a turn in
+        place, or at the path's start); ``None``: the planner uses ``move_prob`` for those too.
     """
 
     prob: np.ndarray
@@ -154,6 +160,7 @@ class TraversabilityMap:
     turn_prob_ccw: np.ndarray | None = None
     turn_prob_cw: np.ndarray | None = None
     pose_ok: np.ndarray | None = None
+    move_prob_rest: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         if self.lattice_yaw_rad is None:
@@ -242,7 +249,8 @@ class TraversabilityMap:
             None if oriented is None else oriented[:, r0:r1, c0:c1], self.turn_yaw_rad,
             self.turn_lattice_yaw_rad, dict(self.meta), f"{self.name}-crop",
             *(None if a is None else a[:, r0:r1, c0:c1]
-              for a in (self.move_prob, self.turn_prob_ccw, self.turn_prob_cw, self.pose_ok)))
+              for a in (self.move_prob, self.turn_prob_ccw, self.turn_prob_cw, self.pose_ok,
+                        self.move_prob_rest)))
 
     # ------------------------------------------------------------ file
     def save(self, path) -> Path:
@@ -258,7 +266,7 @@ class TraversabilityMap:
         if self.turn_prob_oriented is not None:
             arrays.update(turn_prob_oriented=self.turn_prob_oriented, turn_yaw_rad=self.turn_yaw_rad,
                           turn_lattice_yaw_rad=self.turn_lattice_yaw_rad)
-        for key in ("move_prob", "turn_prob_ccw", "turn_prob_cw", "pose_ok"):
+        for key in ("move_prob", "turn_prob_ccw", "turn_prob_cw", "pose_ok", "move_prob_rest"):
             if getattr(self, key) is not None:
                 arrays[key] = getattr(self, key)
         try:
@@ -311,8 +319,9 @@ def read_map(path) -> TraversabilityMap:
         raise TravlibError(f"{path}: inconsistent map arrays (prob {prob.shape}, turn_prob {turn.shape}, "
                            f"yaw_rad {data['yaw_rad'].shape}, x_m {data['x_m'].shape}, "
                            f"y_m {data['y_m'].shape})")
-    if "move_prob" in data and data["move_prob"].shape != prob.shape:
-        raise TravlibError(f"{path}: move_prob {data['move_prob'].shape} does not match prob {prob.shape}")
+    for key in ("move_prob", "move_prob_rest"):
+        if key in data and data[key].shape != prob.shape:
+            raise TravlibError(f"{path}: {key} {data[key].shape} does not match prob {prob.shape}")
     for key in ("turn_prob_ccw", "turn_prob_cw", "pose_ok"):
         if key in data and (data[key].ndim != 3 or data[key].shape[1:] != prob.shape[1:]):
             raise TravlibError(f"{path}: {key} {data[key].shape} does not match the map's cells "
@@ -326,4 +335,5 @@ def read_map(path) -> TraversabilityMap:
         turn_prob_oriented=data.get("turn_prob_oriented"), turn_yaw_rad=data.get("turn_yaw_rad"),
         turn_lattice_yaw_rad=data.get("turn_lattice_yaw_rad"), meta=meta, name=path.stem,
         move_prob=data.get("move_prob"), turn_prob_ccw=data.get("turn_prob_ccw"),
-        turn_prob_cw=data.get("turn_prob_cw"), pose_ok=data.get("pose_ok"))
+        turn_prob_cw=data.get("turn_prob_cw"), pose_ok=data.get("pose_ok"),
+        move_prob_rest=data.get("move_prob_rest"))

@@ -187,13 +187,15 @@ class Model:
         if planning is not None:
             self.card["planning"] = planning
 
-    def move_proba(self, patches, batch_size: int = 4096) -> np.ndarray:
+    def move_proba(self, patches, batch_size: int = 4096, *, from_rest=False) -> np.ndarray:
         """P that a planned move from each patch's pose succeeds (planning semantics,
         :func:`travlib.classify.move_proba`): :meth:`predict_proba` mapped by the card's ``planning``
-        entry, smooth patches (:func:`travlib.classify.patch_relief_m`) by its smooth map."""
+        entry, smooth patches (:func:`travlib.classify.patch_relief_m`) by its smooth map, moves started
+        at rest (``from_rest``, bool or per patch) by its ``from_rest`` map."""
         from ._planning import move_proba, patch_relief_m
 
-        return move_proba(self, self.predict_proba(patches, batch_size), patch_relief_m(patches))
+        return move_proba(self, self.predict_proba(patches, batch_size), patch_relief_m(patches),
+                          from_rest=from_rest)
 
     def _make_card(self, split, metrics: dict, calibration: dict | None = None, history=None,
                    wall_s: float | None = None) -> dict:

@@ -45,13 +45,29 @@ Smooth ground (:func:`patch_relief_m`, :func:`smooth_relief_m`)
     rest of the top block (P > 0.96, not smooth) 99.3 %. A map of relief is
     :func:`travlib.mapping.relief_map`; the disc makes it one number per cell for every heading.
 
+Starts from rest (:func:`rest_mask`, ``card["planning"]["from_rest"]``)
+    A plan's robot starts a move at rest twice: at the path's start and after every turn in place.
+    From rest the robot first accelerates, and the label's ``T`` leaves it less slack: on the
+    held-out terrains a run's first pose (at rest) succeeds less often than a driving arrival of the
+    same ``p``, and a map fitted on both (one first pose per run against up to 400 driving samples)
+    rates starts from rest as if driving. The first poses of the held-out runs (that are not smooth)
+    get their own monotone map, ``card["planning"]["from_rest"]``; the main map is fitted on the
+    driving arrivals. :func:`apply_planning_calibration` with ``from_rest=True`` (the map's
+    ``move_prob_rest``) applies it; the planning graph (:mod:`travlib.plan._graph`) gives a move out
+    of a pose reached by a rotation (or the start) that probability. A smooth patch keeps the
+    smooth map either way (a plane is left from rest as surely as driving: the smooth stratum holds
+    both kinds).
+
 Card (``card["planning"]``)
     ``method``, ``population``, ``label``, ``n`` (arrival samples), ``positive_fraction``,
     ``knots_p``, ``knots_q`` (the main map: fitted on the samples that are not smooth when a
     ``smooth`` entry exists, on all otherwise), ``ece_before`` / ``ece_after`` (of ``p`` and of
     ``q`` on the arrival samples it was fitted on), ``fitted_on`` (held-out groups); ``smooth``:
     ``relief_max_m``, ``relief_rule``, ``n``, ``positive_fraction``, ``p_min`` (the lowest ``p``
-    the smooth map applies to), ``knots_p``, ``knots_q``.
+    the smooth map applies to), ``knots_p``, ``knots_q``; ``from_rest`` (when at least ``2 *
+    min_block`` first poses of both classes are not smooth): ``population``, ``n``,
+    ``positive_fraction``, ``knots_p``, ``knots_q``, ``ece_after``. Without ``from_rest`` the main map
+    is fitted on every arrival that is not smooth, starts included (cards before training procedure 6).
 """
 
 from __future__ import annotations
@@ -63,12 +79,13 @@ from ..metrics import expected_calibration_error
 
 __all__ = ["PLANNING_METHOD", "SMOOTH_RELIEF_WHEEL_FRACTION", "apply_planning_calibration", "arrival_flags",
            "arrival_mask", "dataset_arrivals", "fit_planning", "fit_planning_calibration", "move_proba",
-           "patch_relief_m", "planning_card", "smooth_relief_m"]
+           "patch_relief_m", "planning_card", "rest_mask", "smooth_relief_m"]
 
 PLANNING_METHOD = ("isotonic regression of the label of arrival samples (moving over the previous T, or "
                    "at the start of their run) of the held-out terrains on the calibrated P; Laplace "
                    "estimate per block; linear between knots; smooth patches (relief at most a tenth of the "
-                   "wheel radius) mapped on their own")
+                   "wheel radius) mapped on their own; starts from rest (a run's first pose) mapped on "
+                   "their own")
 
 #: A patch is smooth when its relief (:func:`patch_relief_m`) is at most this fraction of the robot's wheel
 #: radius (module docstring).
@@ -136,6 +153,12 @@ def arrival_mask(samples, horizon_s: float, threshold_m: float, sample_rate_hz: 
         return (pose == 0) | (before > threshold_m)
 
 
+def rest_mask(samples) -> np.ndarray:
+    """Whether each sample (a dataset's ``samples`` table) is its run's first pose: the robot at rest,
+    as after a turn in place (module docstring)."""
+    return samples["pose_index"].to_numpy(np.int64) == 0
+
+
 def _blocks(p: np.ndarray, fitted: np.ndarray, y: np.ndarray):
     """``(p_lo, p_hi, k, n)`` of each block of constant fitted value (``p`` sorted)."""
     cut = np.flatnonzero(np.diff(fitted) != 0) + 1
@@ -182,16 +205,22 @@ def fit_planning_calibration(p, y, *, min_block: int = 50,
     return centre, q
 
 
-def apply_planning_calibration(planning: dict, p, relief_m=None) -> np.ndarray:
+def apply_planning_calibration(planning: dict, p, relief_m=None, *, from_rest=False) -> np.ndarray:
     """The move probability of calibrated P ``p`` by a card's ``planning`` entry (NaN stays NaN).
 
     ``relief_m`` (broadcast against ``p``; :func:`patch_relief_m`): where the entry has a ``smooth``
     map, patches of relief at most its ``relief_max_m`` and ``p`` at least its ``p_min`` use it. Without
     ``relief_m`` every patch gets the main map (the map of the patches that are not smooth; for the
     shipped CNN below the smooth map wherever both apply, so leaving the relief out is conservative).
+    ``from_rest`` (bool, broadcast against ``p``): the move starts at rest (module docstring); where the
+    entry has a ``from_rest`` map it replaces the main one there (the smooth map still wins).
     """
     p = np.asarray(p, dtype=np.float64)
     out = np.interp(p, np.asarray(planning["knots_p"], float), np.asarray(planning["knots_q"], float))
+    rest = planning.get("from_rest")
+    if rest and np.any(from_rest):
+        q = np.interp(p, np.asarray(rest["knots_p"], float), np.asarray(rest["knots_q"], float))
+        out = np.where(np.broadcast_to(np.asarray(from_rest, dtype=bool), p.shape), q, out)
     smooth = planning.get("smooth")
     if smooth and relief_m is not None:
         relief = np.broadcast_to(np.asarray(relief_m, dtype=np.float64), p.shape)
@@ -203,10 +232,12 @@ def apply_planning_calibration(planning: dict, p, relief_m=None) -> np.ndarray:
 
 
 def planning_card(p, y, fitted_on, *, relief_m=None, smooth_relief_m: float | None = None,
-                  min_block: int = 50) -> dict:
+                  from_rest=None, min_block: int = 50) -> dict:
     """The card's ``planning`` entry (module docstring) fitted on the calibrated ``p`` and labels ``y`` of
     arrival samples; with their ``relief_m`` and the robot's ``smooth_relief_m`` (:func:`smooth_relief_m`),
-    a ``smooth`` map when at least ``2 * min_block`` samples are smooth."""
+    a ``smooth`` map when at least ``2 * min_block`` samples are smooth; with ``from_rest`` (bool: which
+    arrivals are their run's first pose, :func:`rest_mask`), a ``from_rest`` map when at least ``2 *
+    min_block`` of them, of both classes, are not smooth."""
     p = np.asarray(p, dtype=np.float64)
     y = np.asarray(y, dtype=bool)
     smooth = np.zeros(len(p), dtype=bool)
@@ -215,7 +246,10 @@ def planning_card(p, y, fitted_on, *, relief_m=None, smooth_relief_m: float | No
             smooth = (np.asarray(relief_m, dtype=np.float64) <= smooth_relief_m) & np.isfinite(p)
         if smooth.sum() < 2 * min_block or (~smooth).sum() < 2 * min_block:
             smooth[:] = False
-    main = ~smooth if smooth.any() else np.ones(len(p), dtype=bool)
+    rest = np.zeros(len(p), dtype=bool) if from_rest is None else np.asarray(from_rest, dtype=bool) & ~smooth
+    if rest.sum() < 2 * min_block or y[rest].all() or not y[rest].any():
+        rest[:] = False
+    main = ~smooth & ~rest
     knots_p, knots_q = fit_planning_calibration(p[main], y[main], min_block=min_block)
     entry = {"method": PLANNING_METHOD, "population": "arrival samples of the held-out terrains",
              "label": "the paper's: advances more than d within T", "n": int(len(y)),
@@ -229,9 +263,16 @@ def planning_card(p, y, fitted_on, *, relief_m=None, smooth_relief_m: float | No
                            "n": int(smooth.sum()), "positive_fraction": float(y[smooth].mean()),
                            "p_min": float(np.min(p[smooth])),
                            "knots_p": [float(v) for v in sp], "knots_q": [float(v) for v in sq]}
-    q = apply_planning_calibration(entry, p, relief_m)
+    if rest.any():
+        rp, rq = fit_planning_calibration(p[rest], y[rest], min_block=min_block)
+        entry["from_rest"] = {"population": "first pose of each held-out run (at rest), not smooth",
+                              "n": int(rest.sum()), "positive_fraction": float(y[rest].mean()),
+                              "knots_p": [float(v) for v in rp], "knots_q": [float(v) for v in rq]}
+    q = apply_planning_calibration(entry, p, relief_m, from_rest=rest)
     entry["ece_before"] = float(expected_calibration_error(y, p))
     entry["ece_after"] = float(expected_calibration_error(y, q))
+    if rest.any():
+        entry["from_rest"]["ece_after"] = float(expected_calibration_error(y[rest], q[rest]))
     return entry
 
 
@@ -253,11 +294,13 @@ def dataset_arrivals(ds) -> np.ndarray:
     return arrival_mask(ds.samples, *_label_rule(ds.meta))
 
 
-def arrival_flags(patchset) -> np.ndarray | None:
+def arrival_flags(patchset, *, rest: bool = False):
     """Whether each sample of a :class:`~travlib.classify._data.PatchSet` is an arrival pose
     (:func:`arrival_mask` with each dataset's own ``T``, ``d`` and sample rate); ``None`` when a
-    dataset's samples do not say (no ``run_id``, ``pose_index`` or ``progress_m`` column)."""
+    dataset's samples do not say (no ``run_id``, ``pose_index`` or ``progress_m`` column). With
+    ``rest``: the pair ``(arrival, first pose of its run)`` (:func:`rest_mask`)."""
     out = np.zeros(len(patchset), dtype=bool)
+    first = np.zeros(len(patchset), dtype=bool)
     for i, ds in enumerate(patchset.datasets):
         where = np.flatnonzero(patchset.ds_index == i)
         if len(where) == 0:
@@ -265,7 +308,8 @@ def arrival_flags(patchset) -> np.ndarray | None:
         if not {"run_id", "pose_index", "progress_m"} <= set(ds.samples.columns):
             return None
         out[where] = dataset_arrivals(ds)[patchset.rows[where]]
-    return out
+        first[where] = rest_mask(ds.samples)[patchset.rows[where]]
+    return (out, first) if rest else out
 
 
 def fit_planning(model, split, *, progress: bool = False) -> dict | None:
@@ -278,9 +322,10 @@ def fit_planning(model, split, *, progress: bool = False) -> dict | None:
     if split.label_kind != "traversable" or len(split.val_natural) == 0:
         return None
     nat = split.val_natural
-    flags = arrival_flags(nat)
+    flags = arrival_flags(nat, rest=True)
     if flags is None:
         return None
+    flags, first = flags
     sel = np.flatnonzero(flags)
     y = nat.labels[sel]
     if len(sel) < 100 or y.all() or not y.any():
@@ -291,14 +336,14 @@ def fit_planning(model, split, *, progress: bool = False) -> dict | None:
         p.append(model.predict_proba(x))
         relief.append(patch_relief_m(x))
     return planning_card(np.concatenate(p), y, split.val_groups, relief_m=np.concatenate(relief),
-                         smooth_relief_m=smooth_relief_m(getattr(model, "robot", None)))
+                         smooth_relief_m=smooth_relief_m(getattr(model, "robot", None)), from_rest=first[sel])
 
 
-def move_proba(model, p, relief_m=None) -> np.ndarray:
+def move_proba(model, p, relief_m=None, *, from_rest=False) -> np.ndarray:
     """The move probability (planning semantics) of calibrated P ``p`` of ``model`` (with the patches'
-    ``relief_m`` when known, :func:`apply_planning_calibration`); ``p`` itself for a model whose card has
-    no ``planning`` entry."""
+    ``relief_m`` when known, and for moves started at rest with ``from_rest``:
+    :func:`apply_planning_calibration`); ``p`` itself for a model whose card has no ``planning`` entry."""
     planning = (getattr(model, "card", None) or {}).get("planning")
     if not planning:
         return np.asarray(p, dtype=np.float64)
-    return apply_planning_calibration(planning, p, relief_m)
+    return apply_planning_calibration(planning, p, relief_m, from_rest=from_rest)

@@ -22,8 +22,9 @@ MODEL_FILE = "model.npz"
 #: a config produces (3: calibration for the natural class mix of the training data, fitted on every
 #: sample of the held-out groups; cards with both validation views; 4: the planning-semantics map of
 #: traversability models in ``card["planning"]``, turn patches in the frame of a counter-clockwise turn;
-#: 5: the planning map's own map of smooth patches, ``card["planning"]["smooth"]``).
-PROCEDURE_VERSION = 5
+#: 5: the planning map's own map of smooth patches, ``card["planning"]["smooth"]``; 6: its own map of
+#: starts from rest, ``card["planning"]["from_rest"]``).
+PROCEDURE_VERSION = 6
 
 
 def datasets_key(datasets) -> list[dict]:

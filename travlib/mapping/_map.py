@@ -152,6 +152,9 @@ def dense_map(heightmap: Heightmap, model=None, turn_model=None, orientations: i
     smooth = ((getattr(model, "card", None) or {}).get("planning") or {}).get("smooth")
     relief = relief_map(heightmap, x_m, y_m, 0.5 * float(model.patch.side_m)) if smooth else None
     move = move_proba(model, prob, None if relief is None else relief[None]).astype(np.float32)
+    from_rest = ((getattr(model, "card", None) or {}).get("planning") or {}).get("from_rest")
+    move_rest = None if not from_rest else move_proba(model, prob, None if relief is None else relief[None],
+                                                      from_rest=True).astype(np.float32)
     pose_ok = np.stack([feasible_poses(heightmap, *np.meshgrid(x_m, y_m), yaw, model.robot)
                         for yaw in heading_yaws(kt)])
     seconds = time.perf_counter() - t0
@@ -170,7 +173,9 @@ def dense_map(heightmap: Heightmap, model=None, turn_model=None, orientations: i
                                "turn_prob_cw = turn_prob_ccw",
             "move_rule": ("move_prob = the model's planning map (card 'planning') of prob" +
                           (", its smooth map where the cell's relief (travlib.mapping.relief_map over the "
-                           "patch's inscribed disc) is at most the card's relief_max_m" if smooth else ""))
+                           "patch's inscribed disc) is at most the card's relief_max_m" if smooth else "") +
+                          ("; move_prob_rest = the same with the card's from_rest map (a move started at "
+                           "rest)" if from_rest else ""))
                          if (getattr(model, "card", None) or {}).get("planning") else "move_prob = prob (the "
                          "model's card has no planning map)",
             "pose_rule_feasible": "pose_ok: travlib.mapping.feasible_poses at the cell centre, robot "
@@ -181,4 +186,5 @@ def dense_map(heightmap: Heightmap, model=None, turn_model=None, orientations: i
                              lattice_yaw_rad=lattice_yaws(k), pixel_m=float(model.patch.pixel_m),
                              turn_prob_oriented=turn_oriented, turn_yaw_rad=heading_yaws(kt),
                              turn_lattice_yaw_rad=lattice_yaws(kt), meta=meta, move_prob=move,
-                             turn_prob_ccw=turn_ccw, turn_prob_cw=turn_cw, pose_ok=pose_ok)
+                             turn_prob_ccw=turn_ccw, turn_prob_cw=turn_cw, pose_ok=pose_ok,
+                             move_prob_rest=move_rest)

@@ -7,7 +7,8 @@
 Every output is checked for writability before the (long) computation and
 written atomically, so a failure leaves no partial file. With ``--json`` one
 line ``{"cells", "orientations", "known_fraction", "seconds", "ms_per_m2",
-"out", "method", "turn", "turn_directions", "move_prob", "feasible_fraction"}`` is printed:
+"out", "method", "turn", "turn_directions", "move_prob", "move_prob_rest", "feasible_fraction"}`` is
+printed:
 ``cells`` = rows x columns,
 ``known_fraction`` = cells known in every heading, ``seconds`` = the whole map
 (traversability and turnability), ``ms_per_m2`` = that time per square metre of
@@ -17,6 +18,8 @@ turnability model tells the directions apart (``turn_prob_ccw`` from the patch, 
 from the mirrored patch), ``"same"`` when it does not (both keys hold one array), ``null`` without
 turnability; ``move_prob`` = ``"planning"`` when the map's move probabilities have planning
 semantics (the model card's ``planning`` map), ``"prob"`` when they are the paper's per-patch P;
+``move_prob_rest`` = whether the map has the move probabilities of moves started at rest (the card's
+``planning["from_rest"]`` map; the planner then tells driving from at-rest poses);
 ``feasible_fraction`` = the fraction of known cells and turn headings where the robot's body fits
 (``pose_ok``). The ``.npz`` has the same keys (:mod:`travlib.travmap`).
 """
@@ -95,6 +98,7 @@ def _cmd_map(args: argparse.Namespace) -> int:
             "turn_directions": None if tmap.cards["turn_model"] is None else
             ("ccw+cw" if tmap.cards["turn_model"].get("turn_frame") == "ccw" else "same"),
             "move_prob": "planning" if (tmap.cards["model"] or {}).get("planning") else "prob",
+            "move_prob_rest": tmap.move_prob_rest is not None,
             "feasible_fraction": (round(float(tmap.pose_ok[:, tmap.known].mean()), 4)
                                   if tmap.known.any() else 0.0)}
     if args.json:

@@ -57,7 +57,7 @@ def map_digest(tmap) -> str:
     again)."""
     h = hashlib.sha256()
     for name in ("prob", "turn_prob", "x_m", "y_m", "turn_prob_oriented", "move_prob", "turn_prob_ccw",
-                 "turn_prob_cw", "pose_ok"):
+                 "turn_prob_cw", "pose_ok", "move_prob_rest"):
         a = getattr(tmap, name, None)
         if a is not None:
             h.update(name.encode())

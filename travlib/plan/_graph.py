@@ -13,6 +13,16 @@ the map at its *nearest map cell*; heading ``h`` uses the map's heading ``k = h 
 A node exists when the map's probability there is known (not NaN) and, if the map says, the pose
 is feasible (below).
 
+Driving and at rest
+-------------------
+When the map has ``move_prob_rest`` (the move probability of a robot that starts the move at rest,
+:mod:`travlib.classify._planning`), every pose has two nodes: *driving* (reached by a move: the robot
+is moving when it starts the next one) and *at rest* (reached by a rotation in place, or the start).
+The at-rest node of ``(h, iy, ix)`` has index ``8 * ny * nx`` plus the driving node's; moves out of
+either lead to driving nodes, rotations out of either to at-rest nodes; the start is at rest and a
+goal is reached in either state. A map without it gives one layer (``layers = 1``): every node
+driving, as the paper's graph.
+
 Edges (at most three out of each node)
 --------------------------------------
 ``move``
@@ -20,8 +30,8 @@ Edges (at most three out of each node)
     with ``(dx_h, dy_h)`` the heading's unit step on the grid (diagonals for odd ``h``);
     length ``spacing_m`` or ``spacing_m * sqrt(2)``; probability of the patch centred at the
     *source* pose, oriented along the edge: the map's ``move_prob[k_h]`` (planning semantics:
-    the robot arrives driving or at rest after a turn, :mod:`travlib.classify._planning`) when
-    the map has it, else the paper's per-patch ``prob[k_h]``.
+    the robot arrives driving, :mod:`travlib.classify._planning`; ``move_prob_rest[k_h]`` out of
+    an at-rest node) when the map has it, else the paper's per-patch ``prob[k_h]``.
 ``turn_ccw``, ``turn_cw``
     rotation in place by +45 or -45 degrees; length 0; probability of the turnability
     classifier (the robot turns by at least 45 degrees in that direction) for the patch
@@ -128,6 +138,7 @@ class PlanningGraph:
     c2: np.ndarray               # (N, 3) int64 -log p ticks
     edge_prob: np.ndarray        # (N, 3) float64
     map_extent_m: tuple[float, float, float, float]
+    layers: int = 1
     _reverse: dict = field(default_factory=dict, repr=False)
 
     # ------------------------------------------------------------ building
@@ -161,6 +172,8 @@ class PlanningGraph:
         planning = getattr(tmap, "move_prob", None)
         source = prob if planning is None else np.asarray(planning)
         move_p = source[np.ix_(ks, row, col)].astype(np.float64)            # (8, ny, nx)
+        rest = getattr(tmap, "move_prob_rest", None) if planning is not None else None
+        rest_p = None if rest is None else np.asarray(rest)[np.ix_(ks, row, col)].astype(np.float64)
 
         def per_heading(a):
             """``a (Kt, R, C)`` at the 8 headings and the nodes' cells, or None."""
@@ -180,18 +193,25 @@ class PlanningGraph:
             move_p = np.where(feasible.astype(bool), move_p, np.nan)
         extent = (x0 - dx / 2, float(xa[-1]) + dx / 2, y0 - dy / 2, float(ya[-1]) + dy / 2)
         return cls.from_probabilities(move_p, turn_p.astype(np.float64), x0, y0, s, extent,
-                                      turn_prob_cw=None if cw is None else cw.astype(np.float64))
+                                      turn_prob_cw=None if cw is None else cw.astype(np.float64),
+                                      move_prob_rest=rest_p)
 
     @classmethod
     def from_probabilities(cls, move_prob: np.ndarray, turn_prob: np.ndarray, x0_m: float = 0.0,
                            y0_m: float = 0.0, spacing_m: float = 0.18,
                            map_extent_m: tuple[float, float, float, float] | None = None, *,
-                           turn_prob_cw: np.ndarray | None = None) -> PlanningGraph:
+                           turn_prob_cw: np.ndarray | None = None,
+                           move_prob_rest: np.ndarray | None = None) -> PlanningGraph:
         """The graph from per-node probabilities: ``move_prob (8, ny, nx)`` (heading ``h`` at node
         ``(iy, ix)``; NaN = the node does not exist) and ``turn_prob``, ``(ny, nx)`` or per
         heading ``(8, ny, nx)`` (the rotations out of node ``(h, iy, ix)``): both directions, or
-        the counter-clockwise one when ``turn_prob_cw`` (same shapes) gives the clockwise one."""
+        the counter-clockwise one when ``turn_prob_cw`` (same shapes) gives the clockwise one.
+        ``move_prob_rest (8, ny, nx)``: the moves out of at-rest nodes (a graph of two layers,
+        module docstring); NaN there where ``move_prob`` is known means no such move."""
         move_p = np.asarray(move_prob, dtype=np.float64)
+        if move_prob_rest is not None and np.shape(move_prob_rest) != move_p.shape:
+            raise TravlibError(f"move_prob_rest {np.shape(move_prob_rest)} does not match move_prob "
+                               f"{move_p.shape}")
         turn_p = np.asarray(turn_prob, dtype=np.float64)
         turn_cw = turn_p if turn_prob_cw is None else np.asarray(turn_prob_cw, dtype=np.float64)
         if move_p.ndim != 3 or move_p.shape[0] != HEADINGS or turn_p.shape[-2:] != move_p.shape[1:] \
@@ -204,11 +224,13 @@ class PlanningGraph:
         ok = np.isfinite(move_p)
         h, iy, ix = np.meshgrid(np.arange(HEADINGS), np.arange(ny), np.arange(nx), indexing="ij")
         index = (iy * nx + ix) * HEADINGS + h
-        n = HEADINGS * ny * nx
-        succ = np.full((n, 3), -1, dtype=np.int64)
-        c1 = np.zeros((n, 3), dtype=np.int64)
-        c2 = np.zeros((n, 3), dtype=np.int64)
-        eprob = np.full((n, 3), np.nan)
+        n0 = HEADINGS * ny * nx
+        layers = 1 if move_prob_rest is None else 2
+        rest_layer = n0 * (layers - 1)          # where rotations lead: the at-rest layer (or the only one)
+        succ = np.full((layers * n0, 3), -1, dtype=np.int64)
+        c1 = np.zeros((layers * n0, 3), dtype=np.int64)
+        c2 = np.zeros((layers * n0, 3), dtype=np.int64)
+        eprob = np.full((layers * n0, 3), np.nan)
         s_ticks = int(round(spacing_m / LENGTH_TICK_M))
         d_ticks = int(round(spacing_m * math.sqrt(2.0) / LENGTH_TICK_M))
 
@@ -216,36 +238,46 @@ class PlanningGraph:
         inside = (ty >= 0) & (ty < ny) & (tx >= 0) & (tx < nx)
         t_ok = np.zeros_like(ok)
         t_ok[inside] = ok[h[inside], ty[inside], tx[inside]]
-        ticks = cost_ticks(move_p)
-        m = ok & t_ok & (ticks >= 0)
-        succ[index[m], MOVE] = ((ty * nx + tx) * HEADINGS + h)[m]
-        c1[index[m], MOVE] = np.where(h[m] % 2 == 1, d_ticks, s_ticks)
-        c2[index[m], MOVE] = ticks[m]
-        eprob[index[m], MOVE] = np.minimum(move_p[m], 1.0)
+        sources = [move_p] if move_prob_rest is None else [move_p, np.asarray(move_prob_rest, np.float64)]
+        for layer, mp in enumerate(sources):
+            ticks = cost_ticks(mp)
+            m = ok & t_ok & (ticks >= 0)
+            src = index[m] + layer * n0
+            succ[src, MOVE] = ((ty * nx + tx) * HEADINGS + h)[m]   # a move leads to a driving node
+            c1[src, MOVE] = np.where(h[m] % 2 == 1, d_ticks, s_ticks)
+            c2[src, MOVE] = ticks[m]
+            eprob[src, MOVE] = np.minimum(mp[m], 1.0)
 
         for slot, dh, tp in ((TURN_CCW, 1, turn_p), (TURN_CW, -1, turn_cw)):
             tt = cost_ticks(tp)
             h2 = (h + dh) % HEADINGS
             m = ok & ok[h2, iy, ix] & (tt >= 0)
-            succ[index[m], slot] = ((iy * nx + ix) * HEADINGS + h2)[m]
-            c2[index[m], slot] = tt[m]
-            eprob[index[m], slot] = np.minimum(tp[m], 1.0)
+            for layer in range(layers):
+                src = index[m] + layer * n0
+                succ[src, slot] = ((iy * nx + ix) * HEADINGS + h2)[m] + rest_layer
+                c2[src, slot] = tt[m]
+                eprob[src, slot] = np.minimum(tp[m], 1.0)
         if map_extent_m is None:
             map_extent_m = (x0_m - spacing_m / 2, x0_m + (nx - 0.5) * spacing_m,
                             y0_m - spacing_m / 2, y0_m + (ny - 0.5) * spacing_m)
         return cls(float(x0_m), float(y0_m), float(spacing_m), int(ny), int(nx), ok, succ, c1, c2, eprob,
-                   tuple(float(v) for v in map_extent_m))
+                   tuple(float(v) for v in map_extent_m), layers)
 
     # ------------------------------------------------------------ geometry
     @property
     def n_nodes(self) -> int:
-        """Number of node slots (``8 * ny * nx``, existing or not)."""
+        """Number of node slots (``layers * 8 * ny * nx``, existing or not)."""
+        return self.layers * HEADINGS * self.ny * self.nx
+
+    @property
+    def n_poses(self) -> int:
+        """Number of pose slots (``8 * ny * nx``): a pose has ``layers`` nodes."""
         return HEADINGS * self.ny * self.nx
 
     @property
     def n_existing(self) -> int:
-        """Number of nodes that exist (known map probability)."""
-        return int(self.node_ok.sum())
+        """Number of nodes that exist (known map probability), over the layers."""
+        return self.layers * int(self.node_ok.sum())
 
     @property
     def n_edges(self) -> int:
@@ -257,13 +289,20 @@ class PlanningGraph:
         (1/64 of a grid step: a speed setting, not a result-changing one)."""
         return max(1, int(round(self.spacing_m / LENGTH_TICK_M / 64)))
 
-    def node_index(self, h, iy, ix) -> np.ndarray:
-        """Index of node ``(h, iy, ix)``."""
-        return (np.asarray(iy) * self.nx + np.asarray(ix)) * HEADINGS + np.asarray(h)
+    def node_index(self, h, iy, ix, at_rest=False) -> np.ndarray:
+        """Index of node ``(h, iy, ix)``: the driving one, or with ``at_rest`` the at-rest one (the same
+        node in a graph of one layer)."""
+        rest = self.n_poses * (self.layers - 1) * np.asarray(at_rest, dtype=np.int64)
+        return (np.asarray(iy) * self.nx + np.asarray(ix)) * HEADINGS + np.asarray(h) + rest
+
+    def at_rest(self, n) -> np.ndarray:
+        """Whether nodes ``n`` are at-rest nodes (module docstring; all False in a graph of one layer)."""
+        return np.asarray(n, dtype=np.int64) >= self.n_poses if self.layers > 1 else \
+            np.zeros(np.shape(n), dtype=bool)
 
     def node_hyx(self, n) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """``(h, iy, ix)`` of node indices ``n``."""
-        n = np.asarray(n, dtype=np.int64)
+        """``(h, iy, ix)`` of node indices ``n`` (either layer)."""
+        n = np.asarray(n, dtype=np.int64) % self.n_poses
         cell = n // HEADINGS
         return n % HEADINGS, cell // self.nx, cell % self.nx
 
@@ -288,7 +327,7 @@ class PlanningGraph:
         return iy, ix
 
     def start_node(self, x_m: float, y_m: float, yaw_rad: float) -> int:
-        """The node nearest to a pose (nearest grid position, nearest of the 8 headings).
+        """The node nearest to a pose (nearest grid position, nearest of the 8 headings), at rest.
 
         Raises
         ------
@@ -302,10 +341,10 @@ class PlanningGraph:
         if not self.node_ok[h, iy, ix]:
             raise TravlibError(f"start ({x_m:g}, {y_m:g}) m, yaw {yaw_rad:g} rad is on an unknown cell "
                                f"of the traversability map")
-        return int(self.node_index(h, iy, ix))
+        return int(self.node_index(h, iy, ix, at_rest=True))
 
     def goal_nodes(self, x_m: float, y_m: float) -> np.ndarray:
-        """The existing nodes (any heading) of the grid position nearest to ``(x_m, y_m)``.
+        """The existing nodes (any heading, either layer) of the grid position nearest to ``(x_m, y_m)``.
 
         Raises
         ------
@@ -316,7 +355,8 @@ class PlanningGraph:
         hs = np.flatnonzero(self.node_ok[:, iy, ix])
         if len(hs) == 0:
             raise TravlibError(f"goal ({x_m:g}, {y_m:g}) m is on an unknown cell of the traversability map")
-        return self.node_index(hs, iy, ix).astype(np.int64)
+        return np.concatenate([self.node_index(hs, iy, ix, at_rest=r)
+                               for r in range(self.layers)]).astype(np.int64)
 
     def target_mask(self, nodes) -> np.ndarray:
         mask = np.zeros(self.n_nodes, dtype=bool)

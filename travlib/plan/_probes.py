@@ -7,11 +7,13 @@ robot's own arrival is the reference). The figures it returns:
 
 ``flat``
     A 7 m straight path on flat ground: its probability (``path_probability``; the product of its
-    ``moves`` edges), the smallest move probability on the map (``min_move_prob``), the paper's
-    per-patch P there (``prob``), and the simulated arrival (``arrived``).
+    ``moves`` edges), the smallest move probability on the map (``min_move_prob``; driving or from
+    rest), the paper's per-patch P there (``prob``), and the simulated arrival (``arrived``).
 ``rear_wall``
     The robot facing away from a 40 cm wall with its rear ``offset_m`` from it (0, 0.1, 0.3 m):
-    ``move_prob`` and ``prob`` of the cell's pose facing away, and whether the pose is feasible.
+    ``move_prob`` (driving), ``move_prob_rest`` (starting at rest, as a robot that has just turned
+    away from the wall does; ``None`` for a map without it) and ``prob`` of the cell's pose facing
+    away, and whether the pose is feasible.
 ``gap``
     A 40 cm wall with a 1.6 m gap, start and goal on either side: the most probable path's
     probability, its poses and how many of them put the body into the wall
@@ -77,9 +79,9 @@ def planning_probes(model=None, turn_model=None, *, execute: bool = True, orient
     tmap = maps["flat"]
     g, path = _path(tmap, (2.0, 2.5, 0.0), (9.0, 2.5))
     known = np.isfinite(tmap.planning_prob)
+    lowest = min(float(np.min(a[known])) for a in (tmap.planning_prob, tmap.move_prob_rest) if a is not None)
     flat = {"path_probability": float(path.probability), "length_m": float(path.length_m),
-            "moves": int(len(path.edge_probabilities)),
-            "min_move_prob": float(np.min(tmap.planning_prob[known])),
+            "moves": int(len(path.edge_probabilities)), "min_move_prob": lowest,
             "prob": float(np.median(tmap.prob[np.isfinite(tmap.prob)]))}
     if execute:
         from ._check_config import CheckConfig
@@ -101,8 +103,9 @@ def planning_probes(model=None, turn_model=None, *, execute: bool = True, orient
         x = 2.2 + half + offset
         k = tmap.heading_index(0.0)
         r, c, _ = tmap.cell_index(x, 2.5)
+        rest = None if tmap.move_prob_rest is None else float(tmap.move_prob_rest[k, r, c])
         rows.append({"offset_m": offset, "x_m": round(x, 3), "move_prob": float(tmap.planning_prob[k, r, c]),
-                     "prob": float(tmap.prob[k, r, c]),
+                     "move_prob_rest": rest, "prob": float(tmap.prob[k, r, c]),
                      "pose_ok": None if tmap.pose_ok is None else bool(tmap.pose_ok[0, r, c])})
     out["rear_wall"] = rows
 

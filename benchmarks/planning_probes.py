@@ -35,7 +35,9 @@ def main() -> None:
     flat = out["flat"]
     out["met"] = {"flat_path_probability": flat["path_probability"] >= TARGETS["flat_path_probability"],
                   "flat_min_move_prob": flat["min_move_prob"] >= TARGETS["flat_min_move_prob"],
-                  "rear_wall_move_prob": rear["move_prob"] >= TARGETS["rear_wall_move_prob"],
+                  # the robot there is at rest (it has just turned away): the at-rest move when the map has it
+                  "rear_wall_move_prob": (rear["move_prob"] if rear.get("move_prob_rest") is None
+                                          else rear["move_prob_rest"]) >= TARGETS["rear_wall_move_prob"],
                   "gap_poses_in_wall": out["gap"]["feasible poses"]["poses_in_wall"] == 0}
     out["wall_s"] = round(time.perf_counter() - t0, 1)
     args.json.parent.mkdir(parents=True, exist_ok=True)

@@ -52,6 +52,28 @@ def test_pareto_front_on_a_grid_equals_brute_force(seed):
     assert front.paths[-1].probability == pytest.approx(most_probable_path(g, start, goals).probability)
 
 
+@pytest.mark.parametrize("seed", range(3))
+def test_pareto_front_of_a_driving_and_at_rest_graph_equals_brute_force(seed):
+    """Two layers (moves from rest on their own probability, mostly below the driving one, sometimes
+    above): the front, pruned with the dominating twins, is still every non-dominated path."""
+    from dataclasses import replace
+
+    rng = np.random.default_rng(10 + seed)
+    move = rng.choice([0.3, 0.6, 0.9, 0.99], size=(8, 2, 3))
+    move[rng.random((8, 2, 3)) < 0.1] = np.nan
+    move[:, 0, 0] = move[:, 1, 2] = 0.9
+    rest = np.where(rng.random(move.shape) < 0.8, move * rng.choice([0.5, 0.9, 1.0], size=move.shape),
+                    np.minimum(1.0, move * 1.05))
+    base = grid_map(move, rng.choice([0.5, 0.8, 1.0], size=(2, 3)))
+    g = PlanningGraph.from_map(replace(base, move_prob=base.prob, move_prob_rest=rest.astype(np.float32)))
+    assert g.layers == 2 and (g.dominating_twin() >= 0).any() and (g.dominating_twin()[g.n_poses:] < 0).any()
+    start = g.start_node(0.09, 0.09, 0.0)
+    goals = g.goal_nodes(0.45, 0.27)
+    front = pareto_front(g, start, goals)
+    got = [(round(p.length_m, 9), round(p.probability, 9)) for p in front.paths]
+    assert front.complete and got == _all_paths_front(g, start, goals)
+
+
 def _uniform(ny, nx, p=0.9, turn=1.0):
     return np.full((8, ny, nx), p), np.full((ny, nx), turn)
 

@@ -50,7 +50,8 @@ def _front(succ, c1, c2, start, is_target, bucket_width=3, use_bound=True):
     h2, _, _, _ = dijkstra_lex(pred, r2, r1, goals, is_target, False)
     bound = short2[start] + 1 if use_bound and h1[start] < INF else INF
     sol, node, parent, status, _ = boa_star(succ, c1, c2, h1, h2, np.int64(start), is_target,
-                                            np.int64(10**6), np.int64(bucket_width), np.int64(bound))
+                                            np.int64(10**6), np.int64(bucket_width), np.int64(bound),
+                                            np.full(len(succ), -1, np.int64))
     assert status == 0
     return [_path_costs(label_path(lab, node, parent), succ, c1, c2) for lab in sol]
 
@@ -94,7 +95,7 @@ def test_pareto_search_reports_a_label_budget():
     is_target[39] = True
     h = np.zeros(40, dtype=np.int64)
     _, node, _, status, _ = boa_star(succ, c1, c2, h, h, np.int64(0), is_target, np.int64(4), np.int64(1),
-                                     np.int64(INF))
+                                     np.int64(INF), np.full(40, -1, np.int64))
     assert status == 1 and len(node) <= 4
 
 

@@ -111,7 +111,8 @@ def refit_planning(training, out_dir: Path) -> dict:
     model.card.pop("planning", None)
     model._add_planning(split)
     planning = model.card.get("planning") or {}
-    model.card["note"] = (model.card.get("note", "") + f"; planning map refitted by tools/ship_models.py "
+    note = model.card.get("note", "").split("; planning map refitted by")[0]   # the last refit says it
+    model.card["note"] = (note + f"; planning map refitted by tools/ship_models.py "
                           f"--refit-planning (training procedure {PROCEDURE_VERSION})")
     path = out_dir / SHIPPED_FILES["cnn"]
     model.save(path)

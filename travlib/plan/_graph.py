@@ -385,6 +385,23 @@ class PlanningGraph:
             return 0.0
         return float(self.c1[nodes[:-1], self.edge_slots(nodes)].sum() * LENGTH_TICK_M)
 
+    def dominating_twin(self) -> np.ndarray:
+        """``(N,)`` for each at-rest node, its driving node where that one dominates it (the same edges,
+        the move no less probable: every path on from the at-rest node is matched by one from the
+        driving node at no larger cost), else ``-1``; all ``-1`` in a graph of one layer. The Pareto
+        search prunes with it (:func:`travlib.plan._search.boa_star`); computed once."""
+        if "twin" not in self._reverse:
+            twin = np.full(self.n_nodes, -1, dtype=np.int64)
+            if self.layers > 1:
+                n0 = self.n_poses
+                drive, rest = np.arange(n0), np.arange(n0, 2 * n0)
+                same = np.all(self.succ[drive] == self.succ[rest], axis=1) & \
+                    np.all(self.c1[drive] == self.c1[rest], axis=1) & \
+                    np.all(self.c2[drive] <= self.c2[rest], axis=1)
+                twin[rest[same]] = drive[same]
+            self._reverse["twin"] = twin
+        return self._reverse["twin"]
+
     # ------------------------------------------------------------ reversed graph
     def reversed(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """``(pred, r1, r2)``: the reversed graph (computed once)."""

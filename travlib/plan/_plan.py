@@ -192,7 +192,7 @@ def pareto_front(graph: PlanningGraph, start: int, goal, search: GoalSearch | No
         bound2 = min(bound2, int(math.floor(-math.log(min_probability) / COST_TICK)) + 1)
     sol, node, parent, status, expanded = boa_star(
         graph.succ, graph.c1, graph.c2, s.h_length, s.h_cost, np.int64(start), s.is_target,
-        np.int64(max_labels), np.int64(graph.bucket_width), np.int64(bound2))
+        np.int64(max_labels), np.int64(graph.bucket_width), np.int64(bound2), graph.dominating_twin())
     paths = [_path(graph, label_path(int(lab), node, parent), "pareto") for lab in sol]
     return ParetoFront(paths, complete=status == 0, labels=len(node), expanded=int(expanded))
 

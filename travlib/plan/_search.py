@@ -171,7 +171,7 @@ def _grow_rows(a, n):
 
 
 @numba.njit(cache=True, nogil=True)
-def boa_star(succ, c1, c2, h1, h2, start, is_target, max_labels, bucket_width, bound2):
+def boa_star(succ, c1, c2, h1, h2, start, is_target, max_labels, bucket_width, bound2, twin):
     """Complete Pareto front of ``(c1, c2)`` from ``start`` to the target set (BOA*).
 
     Parameters
@@ -193,6 +193,11 @@ def boa_star(succ, c1, c2, h1, h2, start, is_target, max_labels, bucket_width, b
         Labels with ``f2 >= bound2`` are pruned from the start: ``INF``, or one more
         than the ``c2`` of the shortest path (the first solution BOA* finds, which
         dominates every label beyond it), known from the single-objective search.
+    twin : (N,) int64
+        ``twin[s] = d`` (or ``-1``) says that a path at ``d`` dominates a path of the same costs at
+        ``s``: ``d`` has the same successors as ``s`` at the same ``c1`` and no larger ``c2``, so
+        ``h1[d] = h1[s]`` and a label of ``s`` no better than one expanded at ``d`` is pruned too
+        (a pose's driving node for its at-rest node, :mod:`travlib.plan._graph`).
 
     Returns
     -------
@@ -271,6 +276,9 @@ def boa_star(succ, c1, c2, h1, h2, start, is_target, max_labels, bucket_width, b
         gs2 = f2 - h2[s]
         if gs2 >= g2_min[s] or f2 >= best2:
             continue
+        tw = twin[s]
+        if tw >= 0 and gs2 >= g2_min[tw]:
+            continue
         g2_min[s] = gs2
         if is_target[s]:
             if n_sol == sol.shape[0]:
@@ -288,6 +296,9 @@ def boa_star(succ, c1, c2, h1, h2, start, is_target, max_labels, bucket_width, b
             n2 = gs2 + c2[s, j]
             ht2 = h2[t]
             if n2 >= g2_min[t] or ht2 >= INF or n2 + ht2 >= best2:
+                continue
+            tw = twin[t]
+            if tw >= 0 and n2 >= g2_min[tw]:
                 continue
             if n_lab >= max_labels:
                 status = 1

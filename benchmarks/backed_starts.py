@@ -67,8 +67,8 @@ def terrain_starts(args: tuple[int, int, int]) -> list[dict]:
 
 
 def score(rows: list[dict]) -> None:
-    """Add the shipped CNN's ``p``, ``move`` (planning semantics, from rest), ``move_driving`` and ``relief_m``
-    to each row."""
+    """Add the shipped CNN's ``p``, ``move`` (planning semantics, from rest), ``move_driving`` and
+    ``relief_m`` to each row."""
     from travlib.classify import move_proba, patch_relief_m, shipped_model
     from travlib.patches import extract_patches
     from travlib.terrain import generate_terrain, terrain_set

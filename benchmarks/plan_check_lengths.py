@@ -24,7 +24,9 @@ and for both pooled, the per-bin table by predicted probability and by length ba
 starts them driving or at rest, after a rotation) and every failure's
 edge kind and predicted probability, and the same scores with every edge corrected by the
 planner's-choice calibration fitted on the other half of the plans (cross-fitted,
-:meth:`travlib.plan.PlanCheck.cross_fitted_predictions`), into
+:meth:`travlib.plan.PlanCheck.cross_fitted_predictions`), and with every path's product raised to
+the power its arrivals say (:func:`travlib.plan.fit_path_exponent`: the edges' correlation; pooled,
+each map's paths get the exponent fitted on the other two maps' paths), into
 ``benchmarks/results/plan_check_lengths.json``::
 
     python benchmarks/plan_check_lengths.py [--paths 135] [--json PATH]
@@ -58,7 +60,7 @@ def _records(df: pd.DataFrame) -> list[dict]:
     return json.loads(df.to_json(orient="records", double_precision=4)) if len(df) else []
 
 
-def _summary(check) -> dict:
+def _summary(check, by: str | None = None) -> dict:
     from travlib.plan import calibration_summary
 
     v = check.valid
@@ -69,6 +71,13 @@ def _summary(check) -> dict:
     failed = check.failed_edges()
     corrected = {"arrival_ece": check.arrival_ece(predictor="cross_fitted"),
                  "calibration": calibration_summary(check.calibration("cross_fitted"))}
+    powered = check.path_exponent_predictions(by=by)
+    exponent = {"grouped_by": by or "2 folds by position", "exponents": powered.attrs["exponents"],
+                "arrival_ece": check.arrival_ece(predictor=powered),
+                "calibration": calibration_summary(check.calibration(powered)),
+                "by_length": {band: {"paths": int(t["paths"].sum()), **calibration_summary(t)}
+                              for band, t in check.calibration_by_length(predictor=powered)
+                              .groupby("length_band", sort=False)}}
     return {"paths": int(len(v)), "excluded": int(len(check.results) - len(v)),
             "arrived": float(v["arrived"].mean()) if len(v) else None,
             "mean_predicted": float(v["predicted"].mean()) if len(v) else None,
@@ -82,7 +91,7 @@ def _summary(check) -> dict:
             "failures": {"by_kind": failed["kind"].value_counts().to_dict() if len(failed) else {},
                          "rows": _records(failed)},
             "simulated_min": float(v["sim_time_s"].sum() / 60) if len(v) else 0.0,
-            "cross_fitted_correction": corrected}
+            "cross_fitted_correction": corrected, "path_exponent": exponent}
 
 
 def main() -> None:
@@ -123,9 +132,9 @@ def main() -> None:
                      "easy_half": _summary(parts[1])["calibration"]}
         print(name, json.dumps({k: out[name][k] for k in ("paths", "arrived", "mean_predicted", "arrival_ece",
                                                           "calibration", "length_m")}), flush=True)
-    pooled = PlanCheck(pd.concat([c.results.assign(check_id=c.results["check_id"].astype(str) + f"@{n}")
-                                  for n, c in checks.items()], ignore_index=True), {})
-    out["pooled"] = _summary(pooled)
+    pooled = PlanCheck(pd.concat([c.results.assign(check_id=c.results["check_id"].astype(str) + f"@{n}",
+                                                   map=n) for n, c in checks.items()], ignore_index=True), {})
+    out["pooled"] = _summary(pooled, by="map")   # the path exponent: each map's from the other two
     out["wall_s"] = round(time.perf_counter() - t0, 1)
     args.json.parent.mkdir(parents=True, exist_ok=True)
     args.json.write_text(json.dumps(out, indent=1, sort_keys=True, default=float) + "\n")

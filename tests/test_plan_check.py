@@ -241,3 +241,26 @@ def test_moves_from_rest_are_told_apart():
     by = check.move_bias_by_arrival()
     assert by.loc["from rest", "edges"] == 4 and by.loc["from rest", "observed"] == pytest.approx(0.75)
     assert by.loc["driving", "edges"] == 3 and by.loc["driving", "observed"] == 1.0
+
+
+def test_path_exponent_recovers_correlated_edges_and_scores_out_of_sample():
+    """Paths whose arrival rate is their product to the power 0.8 (edges that succeed together) give
+    back an exponent near 0.8, fitted on the other group's paths."""
+    import pandas as pd
+
+    from travlib.plan import PlanCheck, fit_path_exponent
+
+    rng = np.random.default_rng(3)
+    n = 4000
+    predicted = rng.uniform(0.01, 1.0, n)
+    arrived = rng.random(n) < predicted ** 0.8
+    assert fit_path_exponent(predicted, arrived) == pytest.approx(0.8, abs=0.05)
+    results = pd.DataFrame({"check_id": [f"c{i}" for i in range(n)], "excluded": False,
+                            "predicted": predicted, "arrived": arrived, "length_m": 5.0,
+                            "map": np.where(np.arange(n) < n // 2, "a", "b")})
+    check = PlanCheck(results, {})
+    out = check.path_exponent_predictions(by="map")
+    assert set(out.attrs["exponents"]) == {"a", "b"}
+    assert all(abs(a - 0.8) < 0.08 for a in out.attrs["exponents"].values())
+    assert check.arrival_ece(predictor=out) < check.arrival_ece()
+    assert len(check.calibration_by_length(predictor=out)) > 0

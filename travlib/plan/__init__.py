@@ -23,6 +23,8 @@ analysis ``_analyse``; path following ``_follow``)
     :func:`winners_curse` (the planner's edges against unchosen edges of the same prediction),
     :func:`choice_calibration` and :func:`apply_choice_calibration` (its correction, fitted on the
     edges plans attempted; :meth:`PlanCheck.cross_fitted_predictions` scores it out of sample),
+    :func:`fit_path_exponent` (the power of a path's product its arrivals say: the edges'
+    correlation; :meth:`PlanCheck.path_exponent_predictions` scores it out of sample),
     :func:`wilson_interval` (of :mod:`travlib.metrics`), :class:`FollowConfig`, :class:`PathFollower`,
     :func:`log_checks` (Rerun recording), :func:`is_turn`.
 Probes (:mod:`travlib.plan._probes`)
@@ -44,7 +46,7 @@ from .._lazy import lazy_face
 # ``travlib.plan.cli``) needs none of them, nor numba, pandas or pybullet.
 _EXPORTS = {
     "._analyse": ("LENGTH_BANDS_M", "PlanCheck", "apply_choice_calibration", "arrival_calibration",
-                  "calibration_summary", "choice_calibration", "winners_curse"),
+                  "calibration_summary", "choice_calibration", "fit_path_exponent", "winners_curse"),
     "._check": ("check_plans",),
     "._check_config": ("CheckConfig",),
     "._draw": ("draw_plans",),

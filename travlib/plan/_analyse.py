@@ -15,7 +15,7 @@ from ..metrics import reliability_curve, wilson_interval
 from ._graph import is_turn
 
 __all__ = ["LENGTH_BANDS_M", "PlanCheck", "apply_choice_calibration", "arrival_calibration",
-           "calibration_summary", "choice_calibration", "winners_curse"]
+           "calibration_summary", "choice_calibration", "fit_path_exponent", "winners_curse"]
 
 #: Length bands of the plan check's per-length table [m] (issue 18: under 10, 10 to 20, over 20).
 LENGTH_BANDS_M = (0.0, 10.0, 20.0, math.inf)
@@ -123,6 +123,26 @@ def apply_choice_calibration(calibration: dict, probability, turn) -> np.ndarray
     return out
 
 
+def fit_path_exponent(predicted, arrived, bounds=(0.2, 2.0)) -> float:
+    """The exponent ``a`` that makes ``P ** a`` the most likely arrival probability of paths predicted
+    ``P`` (the product of their edges) that ``arrived`` or not (maximum likelihood, bounded).
+
+    ``a < 1``: the paths arrive more often than the product of their edges says, as when neighbouring
+    edges (which read overlapping terrain) succeed together: ``P ** a`` is the product over ``a`` times
+    as many independent edges. A power of the product orders paths as the product does, so a planner's
+    paths and Pareto front stay what they are; only the probability it reports changes."""
+    from scipy.optimize import minimize_scalar
+
+    logp = np.log(np.clip(np.asarray(predicted, dtype=np.float64), 1e-300, 1.0))
+    y = np.asarray(arrived, dtype=bool)
+
+    def nll(a):
+        q = np.clip(np.exp(a * logp), 1e-12, 1 - 1e-12)
+        return -float(np.sum(np.where(y, np.log(q), np.log1p(-q))))
+
+    return float(minimize_scalar(nll, bounds=bounds, method="bounded").x)
+
+
 def _bias(edges: pd.DataFrame, by: str) -> pd.DataFrame:
     """Per group ``by`` of attempted ``edges``: count, mean prediction, observed rate, their difference."""
     out = edges.groupby(by).agg(edges=("probability", "size"), mean_predicted=("probability", "mean"),
@@ -143,11 +163,14 @@ class PlanCheck:
         """The results without excluded runs (physics failures)."""
         return self.results[~self.results["excluded"]]
 
-    def _scores(self, predictor: str) -> np.ndarray:
+    def _scores(self, predictor) -> np.ndarray:
         """Path probabilities of ``predictor`` in the order of :attr:`valid`: a column (e.g.
-        ``min_edge_probability``), ``"recalibrated"`` (:meth:`recalibrated_predictions`) or
-        ``"cross_fitted"`` (:meth:`cross_fitted_predictions`)."""
+        ``min_edge_probability``), ``"recalibrated"`` (:meth:`recalibrated_predictions`),
+        ``"cross_fitted"`` (:meth:`cross_fitted_predictions`) or a series indexed by ``check_id``
+        (e.g. :meth:`path_exponent_predictions`)."""
         v = self.valid
+        if isinstance(predictor, pd.Series):
+            return predictor.reindex(v["check_id"]).to_numpy(float)
         derived = {"recalibrated": self.recalibrated_predictions,
                    "cross_fitted": self.cross_fitted_predictions}
         if predictor in derived:
@@ -168,14 +191,16 @@ class PlanCheck:
         return float(expected_calibration_error(v["arrived"].to_numpy(bool), self._scores(predictor),
                                                 n_bins=bins)) if len(v) else math.nan
 
-    def calibration_by_length(self, bands_m=LENGTH_BANDS_M, **kw) -> pd.DataFrame:
-        """:meth:`calibration` per band of planned length (``length_band`` column; empty bands omitted)."""
+    def calibration_by_length(self, bands_m=LENGTH_BANDS_M, predictor="predicted", **kw) -> pd.DataFrame:
+        """:meth:`calibration` (of ``predictor``) per band of planned length (``length_band`` column; empty
+        bands omitted)."""
         v = self.valid
+        scores = pd.Series(self._scores(predictor), index=v.index)
         parts = []
         for lo, hi in zip(bands_m[:-1], bands_m[1:], strict=True):
             m = (v["length_m"] >= lo) & (v["length_m"] < hi)
             if m.any():
-                t = arrival_calibration(v.loc[m, "predicted"], v.loc[m, "arrived"], **kw)
+                t = arrival_calibration(scores[m], v.loc[m, "arrived"], **kw)
                 parts.append(t[t["paths"] > 0].assign(length_band=f"{lo:g}-{hi:g} m"))
         return pd.concat(parts, ignore_index=True) if parts else pd.DataFrame()
 
@@ -244,6 +269,24 @@ class PlanCheck:
             part = PlanCheck(self.results[self.results["check_id"].map(fold) == f], self.meta)
             parts.append(part.corrected_predictions(choice_calibration(fit, min_block)))
         return pd.concat(parts).reindex(ids)
+
+    def path_exponent_predictions(self, by: str | None = None, folds: int = 2) -> pd.Series:
+        """Out-of-sample path probabilities ``P ** a`` (:func:`fit_path_exponent`): each group's paths get
+        the exponent fitted on the other groups' paths. Groups: the values of column ``by`` (e.g. the map:
+        leave one map out), else ``folds`` by position. Indexed by ``check_id``; the exponents of the
+        groups are in the series' ``attrs["exponents"]``."""
+        v = self.valid
+        ids = v["check_id"].to_numpy()
+        group = v[by].to_numpy() if by is not None else np.arange(len(v)) % folds
+        out = pd.Series(np.nan, index=ids, name="path_exponent", dtype=float)
+        exponents = {}
+        for g in pd.unique(group):
+            own = group == g
+            a = fit_path_exponent(v["predicted"].to_numpy(float)[~own], v["arrived"].to_numpy(bool)[~own])
+            exponents[str(g)] = a
+            out[ids[own]] = v["predicted"].to_numpy(float)[own] ** a
+        out.attrs["exponents"] = exponents
+        return out
 
     def edge_bias(self) -> pd.DataFrame:
         """Per kind of edge (index ``"move"``, ``"turn"``): ``edges`` attempted, their ``mean_predicted``

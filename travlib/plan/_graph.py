@@ -18,7 +18,8 @@ Driving and at rest
 When the map has ``move_prob_rest`` (the move probability of a robot that starts the move at rest,
 :mod:`travlib.classify._planning`), every pose has two nodes: *driving* (reached by a move: the robot
 is moving when it starts the next one) and *at rest* (reached by a rotation in place, or the start).
-The at-rest node of ``(h, iy, ix)`` has index ``8 * ny * nx`` plus the driving node's; moves out of
+Node ``(h, iy, ix)`` in state ``r`` (0 driving, 1 at rest) has index
+``((iy * nx + ix) * 2 + r) * 8 + h`` (a pose's two nodes are neighbours in memory); moves out of
 either lead to driving nodes, rotations out of either to at-rest nodes; the start is at rest and a
 goal is reached in either state. A map without it gives one layer (``layers = 1``): every node
 driving, as the paper's graph.
@@ -223,10 +224,13 @@ class PlanningGraph:
         _, ny, nx = move_p.shape
         ok = np.isfinite(move_p)
         h, iy, ix = np.meshgrid(np.arange(HEADINGS), np.arange(ny), np.arange(nx), indexing="ij")
-        index = (iy * nx + ix) * HEADINGS + h
         n0 = HEADINGS * ny * nx
         layers = 1 if move_prob_rest is None else 2
-        rest_layer = n0 * (layers - 1)          # where rotations lead: the at-rest layer (or the only one)
+        rest_layer = layers - 1                 # where rotations lead: the at-rest layer (or the only one)
+
+        def node(y, x, layer, hh):
+            return ((y * nx + x) * layers + layer) * HEADINGS + hh
+
         succ = np.full((layers * n0, 3), -1, dtype=np.int64)
         c1 = np.zeros((layers * n0, 3), dtype=np.int64)
         c2 = np.zeros((layers * n0, 3), dtype=np.int64)
@@ -242,8 +246,8 @@ class PlanningGraph:
         for layer, mp in enumerate(sources):
             ticks = cost_ticks(mp)
             m = ok & t_ok & (ticks >= 0)
-            src = index[m] + layer * n0
-            succ[src, MOVE] = ((ty * nx + tx) * HEADINGS + h)[m]   # a move leads to a driving node
+            src = node(iy[m], ix[m], layer, h[m])
+            succ[src, MOVE] = node(ty[m], tx[m], 0, h[m])          # a move leads to a driving node
             c1[src, MOVE] = np.where(h[m] % 2 == 1, d_ticks, s_ticks)
             c2[src, MOVE] = ticks[m]
             eprob[src, MOVE] = np.minimum(mp[m], 1.0)
@@ -253,8 +257,8 @@ class PlanningGraph:
             h2 = (h + dh) % HEADINGS
             m = ok & ok[h2, iy, ix] & (tt >= 0)
             for layer in range(layers):
-                src = index[m] + layer * n0
-                succ[src, slot] = ((iy * nx + ix) * HEADINGS + h2)[m] + rest_layer
+                src = node(iy[m], ix[m], layer, h[m])
+                succ[src, slot] = node(iy[m], ix[m], rest_layer, h2[m])
                 c2[src, slot] = tt[m]
                 eprob[src, slot] = np.minimum(tp[m], 1.0)
         if map_extent_m is None:
@@ -292,18 +296,18 @@ class PlanningGraph:
     def node_index(self, h, iy, ix, at_rest=False) -> np.ndarray:
         """Index of node ``(h, iy, ix)``: the driving one, or with ``at_rest`` the at-rest one (the same
         node in a graph of one layer)."""
-        rest = self.n_poses * (self.layers - 1) * np.asarray(at_rest, dtype=np.int64)
-        return (np.asarray(iy) * self.nx + np.asarray(ix)) * HEADINGS + np.asarray(h) + rest
+        rest = (self.layers - 1) * np.asarray(at_rest, dtype=np.int64)
+        return ((np.asarray(iy) * self.nx + np.asarray(ix)) * self.layers + rest) * HEADINGS + np.asarray(h)
 
     def at_rest(self, n) -> np.ndarray:
         """Whether nodes ``n`` are at-rest nodes (module docstring; all False in a graph of one layer)."""
-        return np.asarray(n, dtype=np.int64) >= self.n_poses if self.layers > 1 else \
+        return (np.asarray(n, dtype=np.int64) // HEADINGS) % self.layers == 1 if self.layers > 1 else \
             np.zeros(np.shape(n), dtype=bool)
 
     def node_hyx(self, n) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """``(h, iy, ix)`` of node indices ``n`` (either layer)."""
-        n = np.asarray(n, dtype=np.int64) % self.n_poses
-        cell = n // HEADINGS
+        n = np.asarray(n, dtype=np.int64)
+        cell = n // (HEADINGS * self.layers)
         return n % HEADINGS, cell // self.nx, cell % self.nx
 
     def poses(self, nodes) -> np.ndarray:
@@ -393,8 +397,8 @@ class PlanningGraph:
         if "twin" not in self._reverse:
             twin = np.full(self.n_nodes, -1, dtype=np.int64)
             if self.layers > 1:
-                n0 = self.n_poses
-                drive, rest = np.arange(n0), np.arange(n0, 2 * n0)
+                rest = np.flatnonzero(self.at_rest(np.arange(self.n_nodes)))
+                drive = rest - HEADINGS
                 same = np.all(self.succ[drive] == self.succ[rest], axis=1) & \
                     np.all(self.c1[drive] == self.c1[rest], axis=1) & \
                     np.all(self.c2[drive] <= self.c2[rest], axis=1)

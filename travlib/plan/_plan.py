@@ -203,7 +203,7 @@ def reachability(graph: PlanningGraph, start: int) -> np.ndarray:
     zeros = np.zeros_like(graph.c2)
     d, _, _, _ = dijkstra_lex(graph.succ, graph.c2, zeros, np.array([start], np.int64),
                               np.zeros(graph.n_nodes, dtype=bool), False)
-    d = d.reshape(graph.layers, graph.ny, graph.nx, HEADINGS).min(axis=(0, 3))
+    d = d.reshape(graph.ny, graph.nx, graph.layers * HEADINGS).min(axis=2)
     prob = np.where(d < INF, np.exp(-d.astype(np.float64) * COST_TICK), 0.0)
     return np.where(graph.node_ok.any(axis=0), prob, np.nan)
 

@@ -133,16 +133,21 @@ class Simulator:
         orn = c.getQuaternionFromEuler([0.0, 0.0, float(yaw_rad)])
         with urdf_path(spec, wheel_shape) as path:
             try:
-                body = c.loadURDF(path, basePosition=[float(v) for v in position_m], baseOrientation=orn,
-                                  flags=pybullet.URDF_USE_INERTIA_FROM_FILE)
+                with quiet_c_output():   # pybullet prints its parser's complaints past Python
+                    body = c.loadURDF(path, basePosition=[float(v) for v in position_m], baseOrientation=orn,
+                                      flags=pybullet.URDF_USE_INERTIA_FROM_FILE)
             except pybullet.error:
                 raise TravlibError(f"robot {spec.name!r}: pybullet cannot load its URDF {path}") from None
-        names = {c.getJointInfo(body, j)[1].decode(): j for j in range(c.getNumJoints(body))}
-        try:
-            left = tuple(names[n] for n in spec.left_wheel_joints)
-            right = tuple(names[n] for n in spec.right_wheel_joints)
-        except KeyError as err:
-            raise TravlibError(f"robot {spec.name!r}: URDF has no joint {err}") from None
+        info = {c.getJointInfo(body, j)[1].decode(): c.getJointInfo(body, j)
+                for j in range(c.getNumJoints(body))}
+        for n in spec.left_wheel_joints + spec.right_wheel_joints:
+            if n not in info:
+                raise TravlibError(f"robot {spec.name!r}: its URDF has no joint {n!r} (joints: "
+                                   f"{', '.join(info) or 'none'})")
+            if info[n][2] != pybullet.JOINT_REVOLUTE:
+                raise TravlibError(f"robot {spec.name!r}: wheel joint {n!r} is not revolute or continuous")
+        left = tuple(info[n][0] for n in spec.left_wheel_joints)
+        right = tuple(info[n][0] for n in spec.right_wheel_joints)
         c.changeDynamics(body, -1, lateralFriction=spec.chassis_friction,
                          activationState=pybullet.ACTIVATION_STATE_DISABLE_SLEEPING)
         contact = {}

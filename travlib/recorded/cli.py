@@ -24,13 +24,13 @@ from __future__ import annotations
 import argparse
 
 from ..errors import TravlibError
-from ..sim.run_config import robot_from_arg
+from ..sim.robot_check import robot_arg
 
 
 def _cmd_import(args: argparse.Namespace) -> int:
     from ._import import dumps, import_runs
 
-    robot, _ = robot_from_arg(args.robot)
+    robot, _ = robot_arg(args.robot)
     rep = import_runs(
         args.files,
         args.heightmap,
@@ -66,7 +66,7 @@ def _cmd_replay(args: argparse.Namespace) -> int:
     from ._import import dumps
     from ._replay import replay
 
-    robot, physics = robot_from_arg(args.robot)
+    robot, physics = robot_arg(args.robot)
     if args.workers is not None and args.workers < 1:
         raise TravlibError(f"--workers must be at least 1, got {args.workers}")
     from ..cli_args import stdout_to_stderr
@@ -110,7 +110,7 @@ def _cmd_fit(args: argparse.Namespace) -> int:
     from ._fit import DEFAULT_PARAMS, fit_robot, write_fit
     from ._import import dumps
 
-    robot, physics = robot_from_arg(args.robot)
+    robot, physics = robot_arg(args.robot)
     params = tuple(p.strip() for p in args.params.split(",") if p.strip()) if args.params else DEFAULT_PARAMS
     holdout = [h.strip() for h in args.holdout.split(",") if h.strip()] if args.holdout else None
     if not str(args.out).endswith(".toml"):

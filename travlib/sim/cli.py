@@ -76,9 +76,9 @@ def spec_from_args(args: argparse.Namespace):
     if args.stuck_exit:
         run_changes["stuck_exit"] = True
     if getattr(args, "robot", None) is not None:
-        from .run_config import robot_from_arg
+        from .robot_check import robot_arg
 
-        robot, physics = robot_from_arg(args.robot)
+        robot, physics = robot_arg(args.robot)
         changes["robot"] = robot
         if physics:
             run_changes["physics"] = replace(spec.run.physics, **physics)

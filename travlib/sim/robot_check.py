@@ -17,7 +17,7 @@ with one line (a :class:`~travlib.errors.TravlibError`) when:
 The check is one :func:`~travlib.sim.run.simulate_run` of ``T`` (the label's horizon) plus a
 second on level ground with the run's own physics; it takes well under a second. Registered robots
 passed it when they were added (``tests/test_sim_robot_check.py``); ``--robot FILE`` runs it on every
-robot file (:func:`travlib.sim.run_config.robot_from_arg`).
+robot file (:func:`robot_arg`, what the commands call).
 """
 
 from __future__ import annotations
@@ -29,7 +29,7 @@ import numpy as np
 
 from ..errors import TravlibError
 
-__all__ = ["BASE_HEIGHT_TOLERANCE_M", "MIN_SPEED_FRACTION", "check_robot"]
+__all__ = ["BASE_HEIGHT_TOLERANCE_M", "MIN_SPEED_FRACTION", "check_robot", "robot_arg"]
 
 #: Largest distance [m] between the settled base height on flat ground and the spec's ``base_height_m``.
 BASE_HEIGHT_TOLERANCE_M = 0.03
@@ -90,3 +90,24 @@ def check_robot(spec, physics: dict | None = None, config=None) -> dict:
                            f"{why}")
     return {"settled_height_m": round(z0, 4), "base_height_m": float(spec.base_height_m),
             "speed_mps": round(speed, 4), "nominal_speed_mps": nominal, "seconds_simulated": round(dt, 3)}
+
+
+def robot_arg(value) -> tuple:
+    """``--robot NAME|FILE`` as the commands take it: :func:`travlib.sim.run_config.robot_from_arg`, and a
+    robot file's robot driven once by :func:`check_robot` (a registered robot is not checked again).
+
+    Raises
+    ------
+    TravlibError
+        One line: ``robot file PATH: what is wrong``.
+    """
+    from .robot_files import is_robot_file
+    from .run_config import robot_from_arg
+
+    spec, physics = robot_from_arg(value)
+    if value is not None and is_robot_file(value):
+        try:
+            check_robot(spec, physics)
+        except TravlibError as err:
+            raise TravlibError(f"robot file {value}: {err}") from None
+    return spec, physics

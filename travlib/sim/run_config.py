@@ -231,12 +231,11 @@ class RunResult:
         return self.config.physics
 
 
-def robot_from_arg(value, *, check: bool = True) -> tuple[RobotSpec, dict]:
+def robot_from_arg(value) -> tuple[RobotSpec, dict]:
     """``--robot NAME|FILE`` as ``(spec, physics options)``: a registered robot has no physics
     options, a robot file may have a ``[physics]`` table (its keys checked against
-    :class:`~travlib.sim.physics.PhysicsConfig`); ``None`` is the default robot. With ``check``, a
-    robot file's robot is driven once on flat ground first (:func:`travlib.sim.robot_check.check_robot`):
-    one that cannot be simulated is a :class:`~travlib.errors.TravlibError` of one line."""
+    :class:`~travlib.sim.physics.PhysicsConfig`); ``None`` is the default robot. The commands take
+    it through :func:`travlib.sim.robot_check.robot_arg`, which also drives a robot file's robot once."""
     if value is None:
         return get_robot(RunConfig.robot), {}
     if not is_robot_file(value):
@@ -247,13 +246,6 @@ def robot_from_arg(value, *, check: bool = True) -> tuple[RobotSpec, dict]:
     if bad:
         raise TravlibError(f"robot file {value}: unknown [physics] key{'s' if len(bad) > 1 else ''} "
                            f"{', '.join(bad)}")
-    if check:
-        from .robot_check import check_robot
-
-        try:
-            check_robot(spec, physics)
-        except TravlibError as err:
-            raise TravlibError(f"robot file {value}: {err}") from None
     return spec, physics
 
 

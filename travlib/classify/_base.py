@@ -177,6 +177,27 @@ class Model:
         extra = " PROVISIONAL" if self.card.get("provisional") else ""
         return f"<{type(self).__name__} {self.kind!r} {self.label_kind} {self.robot} {state}{extra}>"
 
+    @property
+    def robot_spec(self):
+        """The :class:`~travlib.sim.robot_spec.RobotSpec` of the robot the model was trained for: the spec
+        its training data was simulated with (from the split while training, then from the card's
+        ``training`` entry: a robot file's robot needs no registry), else the registered robot of its
+        name."""
+        spec = getattr(self, "_robot_spec", None)
+        if spec is None:
+            from ._data import robot_spec_of
+
+            for d in (self.card.get("training") or {}).get("datasets") or []:
+                if isinstance(((d.get("spec") or {}).get("run") or {}).get("robot"), dict):
+                    spec = robot_spec_of({"config": d["spec"], "robot": self.robot})
+                    break
+            else:
+                from ..sim.robots import get_robot
+
+                spec = get_robot(self.robot)
+            self._robot_spec = spec
+        return spec
+
     # ------------------------------------------------------------------ cards
     def _add_planning(self, split) -> None:
         """Fit the planning-semantics map of a trained traversability model and put it in the card

@@ -222,7 +222,7 @@ class CNNModel(Model):
                              f"labelled {split.label_kind!r}" + (" (use kind turn-cnn)" if self.kind == "cnn"
                                                                  else " (use kind cnn)"))
         cfg = self.config
-        self.robot = split.robot
+        self.robot, self._robot_spec = split.robot, getattr(split, "robot_spec", None)
         t0 = time.perf_counter()
         trained = train_network(cfg, split, self.kind, progress=progress, on_epoch=on_epoch)
         best, history, best_loss = trained.state, trained.history, trained.best_loss

@@ -179,6 +179,8 @@ class TrainingSplit:
         self.label_kind = meta["label_kind"]
         self.robot = meta["robot"]
         self.patch = meta["patch"]
+        #: The robot the data was simulated with, as its spec (a robot file's robot is not registered).
+        self.robot_spec = robot_spec_of(meta)
 
     def data_hash(self) -> str:
         """Hash of the datasets' spec hashes (in order) and the split: the key of a trained model."""
@@ -290,6 +292,19 @@ def _natural_samples(datasets, held: list[str], val_by: str) -> PatchSet:
         ds_index.append(np.full(len(r), i))
         rows.append(r)
     return PatchSet(datasets, np.concatenate(ds_index), np.concatenate(rows))
+
+
+def robot_spec_of(meta: dict):
+    """The :class:`~travlib.sim.robot_spec.RobotSpec` a dataset was simulated with: the one its config
+    records (``meta["config"]["run"]["robot"]``, the values of a robot file included), else the
+    registered robot of its ``robot`` name."""
+    from ..sim.robot_spec import RobotSpec
+    from ..sim.robots import get_robot
+
+    recorded = ((meta.get("config") or {}).get("run") or {}).get("robot")
+    if isinstance(recorded, dict):
+        return RobotSpec.from_dict(recorded)
+    return get_robot(meta.get("robot") or recorded)
 
 
 def resolve_dataset(name_or_path, progress: bool = False, profile=None):

@@ -336,7 +336,8 @@ def fit_planning(model, split, *, progress: bool = False) -> dict | None:
         p.append(model.predict_proba(x))
         relief.append(patch_relief_m(x))
     return planning_card(np.concatenate(p), y, split.val_groups, relief_m=np.concatenate(relief),
-                         smooth_relief_m=smooth_relief_m(getattr(model, "robot", None)), from_rest=first[sel])
+                         smooth_relief_m=smooth_relief_m(getattr(model, "robot_spec", None)),
+                         from_rest=first[sel])
 
 
 def move_proba(model, p, relief_m=None, *, from_rest=False) -> np.ndarray:

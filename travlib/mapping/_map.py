@@ -155,7 +155,8 @@ def dense_map(heightmap: Heightmap, model=None, turn_model=None, orientations: i
     from_rest = ((getattr(model, "card", None) or {}).get("planning") or {}).get("from_rest")
     move_rest = None if not from_rest else move_proba(model, prob, None if relief is None else relief[None],
                                                       from_rest=True).astype(np.float32)
-    pose_ok = np.stack([feasible_poses(heightmap, *np.meshgrid(x_m, y_m), yaw, model.robot)
+    robot = getattr(model, "robot_spec", None) or model.robot   # a model of a robot file's robot has its spec
+    pose_ok = np.stack([feasible_poses(heightmap, *np.meshgrid(x_m, y_m), yaw, robot)
                         for yaw in heading_yaws(kt)])
     seconds = time.perf_counter() - t0
     from ..cache import library_version

@@ -185,16 +185,10 @@ class Model:
         name."""
         spec = getattr(self, "_robot_spec", None)
         if spec is None:
-            from ._data import robot_spec_of
+            from ..sim.robot_spec import robot_of_card
+            from ..sim.robots import get_robot
 
-            for d in (self.card.get("training") or {}).get("datasets") or []:
-                if isinstance(((d.get("spec") or {}).get("run") or {}).get("robot"), dict):
-                    spec = robot_spec_of({"config": d["spec"], "robot": self.robot})
-                    break
-            else:
-                from ..sim.robots import get_robot
-
-                spec = get_robot(self.robot)
+            spec = robot_of_card(self.card) or get_robot(self.robot)
             self._robot_spec = spec
         return spec
 

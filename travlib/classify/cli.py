@@ -5,7 +5,7 @@
     travlib train --kind cnn|turn-cnn|hog-rf|geometric|baseline --data DATASET... --out MODEL
                   [--seed S] [--epochs N] [--optimizer adadelta|adam] [--balance view|weights|none]
                   [--val-by terrain|run] [--calibration natural|natural-validation|balanced-temperature|none]
-                  [--no-cache] [--json]
+                  [--no-cache] [--robot NAME|FILE] [--json]
     travlib evaluate [--model MODEL] --data DATASET... [--balanced] [--n-boot N] [--json]
 
 ``DATASET`` is a folder written by ``travlib simulate`` or a named dataset of the profile
@@ -21,7 +21,8 @@ scores the natural class mix (``--balanced``: the class-balanced view, as Table 
 a table; ``--json`` prints one line ``{"model": ..., "view": ..., "datasets": {NAME: {"n",
 "acc", "auc", "acc_ci", "auc_ci", "ece", ...}}}`` (``"auc": null`` with an ``auc_note`` for a
 single-class dataset).
-A bad model file or a dataset the model does not fit is one line on stderr, exit status 2.
+A bad model file or a dataset the model does not fit is one line on stderr, exit status 2, and so
+is, with ``train --robot``, a dataset simulated with another robot.
 """
 
 from __future__ import annotations
@@ -59,7 +60,17 @@ def _cmd_train(args: argparse.Namespace) -> int:
         split_changes["seed"] = args.seed
     if split_changes:
         cfg = replace(cfg, split=SplitConfig(**{**split.__dict__, **split_changes}))
-    model = train_model(args.kind, list(args.data), cfg, progress=not args.json, cache=not args.no_cache)
+    datasets = list(args.data)
+    if args.robot is not None:   # every dataset must be this robot's
+        from ..sim.robot_spec import require_same_robot
+        from ..sim.run_config import robot_from_arg
+        from ._data import resolve_dataset, robot_spec_of
+
+        want, _ = robot_from_arg(args.robot)
+        datasets = [resolve_dataset(d, progress=not args.json) for d in datasets]
+        for name, ds in zip(args.data, datasets, strict=True):
+            require_same_robot(robot_spec_of(ds.meta), want, f"dataset {name}")
+    model = train_model(args.kind, datasets, cfg, progress=not args.json, cache=not args.no_cache)
     with atomic_path(args.out) as tmp:
         model.save(tmp)
     card = model.card
@@ -138,6 +149,8 @@ def register(subparsers) -> None:
                    "training data's natural class mix (default) or the validation split's own, temperature "
                    "on its balanced view, or none")
     p.add_argument("--no-cache", action="store_true", help="train even if the cache has this model")
+    p.add_argument("--robot", metavar="NAME|FILE", default=None,
+                   help="refuse datasets simulated with another robot (a registered name or a robot file)")
     p.add_argument("--json", action="store_true", help="print one line of JSON (no progress bar)")
     p.set_defaults(func=_cmd_train)
 

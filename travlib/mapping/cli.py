@@ -2,7 +2,9 @@
 
 ``travlib map HEIGHTMAP [--resolution M --height-range M] [--model MODEL]
 [--turn-model MODEL | --no-turn] [--orientations 32] [--stride-m 0.1]
-[--scheduler ADDRESS] --out FILE.npz [--png FILE] [--geotiff FILE] [--json]``
+[--scheduler ADDRESS] [--robot NAME|FILE] --out FILE.npz [--png FILE] [--geotiff FILE] [--json]``
+
+``--robot`` refuses models trained for another robot (one line, exit 2).
 
 Every output is checked for writability before the (long) computation and
 written atomically, so a failure leaves no partial file. With ``--json`` one
@@ -64,6 +66,7 @@ def _check_writable(path: Path) -> None:
 
 def _cmd_map(args: argparse.Namespace) -> int:
     from ..cli_args import heightmap_from_args
+    from ._dense import resolve_model
     from ._map import dense_map
     from ._plot import save_geotiff, save_png, source_georeference
 
@@ -75,6 +78,15 @@ def _cmd_map(args: argparse.Namespace) -> int:
     hm = heightmap_from_args(args.heightmap, args)
     model = _model_arg(args.model)
     turn = False if args.no_turn else _model_arg(args.turn_model)
+    if args.robot is not None:   # the models must be this robot's
+        from ..sim.robot_spec import require_same_robot
+        from ..sim.run_config import robot_from_arg
+
+        want, _ = robot_from_arg(args.robot)
+        for m, kind, flag in ((model, "cnn", "--model"), (turn, "turn-cnn", "--turn-model")):
+            if m is not False:
+                m = resolve_model(m, kind)   # None: the shipped model
+                require_same_robot(m.robot_spec, want, f"the {m.kind} model ({flag})")
     for m in (model, turn):
         if m not in (None, False) and choose_method(m) == "per-patch":
             print(f"travlib: note: the {m.kind} model is not an offset-invariant CNN: evaluating every patch "
@@ -129,6 +141,8 @@ def register(subparsers) -> None:
     p.add_argument("--stride-m", type=float, default=0.1, help="cell side [m] (default: 0.1)")
     p.add_argument("--scheduler", metavar="ADDRESS", default=None,
                    help="run the tiles on a Dask distributed scheduler at ADDRESS")
+    p.add_argument("--robot", metavar="NAME|FILE", default=None,
+                   help="refuse models trained for another robot (a registered name or a robot file)")
     p.add_argument("--out", required=True, metavar="FILE.npz", help="the map file")
     p.add_argument("--png", metavar="FILE", default=None, help="also draw the min over headings as a PNG")
     p.add_argument("--geotiff", metavar="FILE", default=None,

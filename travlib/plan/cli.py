@@ -3,7 +3,7 @@
 ::
 
     travlib plan MAP.npz --start X,Y,YAW --goal X,Y [--pareto] [--reach FILE.png]
-                 --out FILE.json [--png FILE] [--json]
+                 --out FILE.json [--png FILE] [--robot NAME|FILE] [--json]
 
 ``MAP.npz`` is a ``travlib map`` file; ``YAW`` is in radians (as the map's ``yaw_rad``,
 counter-clockwise from ``+x``). The output file holds ``{"start": [x, y, yaw],
@@ -14,7 +14,9 @@ gives paths of probability 0 (``length_m`` null, no poses). Each path also has i
 ``kind`` and ``edge_probabilities``; ``"complete": false`` says that the Pareto search
 stopped at its label budget (2**25 labels). ``--reach`` draws the
 reachability map from the start, ``--png`` the paths on the map. ``--json`` prints
-one line: ``paths, lengths_m, probabilities, nodes, seconds, out``.
+one line: ``paths, lengths_m, probabilities, nodes, seconds, out`` (``nodes``: the graph's,
+driving and at-rest states counted apart). ``--robot`` refuses a map made with a model of another
+robot (one line, exit 2).
 """
 
 from __future__ import annotations
@@ -53,6 +55,15 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     goal = _floats(args.goal, 2, "--goal X,Y")
     t0 = time.perf_counter()
     tmap = load_planning_map(args.map)
+    if args.robot is not None:   # the map must be this robot's
+        from ..sim.robot_spec import require_same_robot, robot_of_card
+        from ..sim.run_config import robot_from_arg
+
+        want, _ = robot_from_arg(args.robot)
+        card = (getattr(tmap, "cards", None) or {}).get("model") or {}
+        if not card:
+            raise TravlibError(f"{args.map} does not say which robot it is for (no model card); drop --robot")
+        require_same_robot(robot_of_card(card) or card.get("robot"), want, f"map {args.map}")
     graph = PlanningGraph.from_map(tmap)
     result = plan(graph, start, goal, pareto=args.pareto)
     reach = reachability(graph, graph.start_node(*start)) if args.reach else None
@@ -109,5 +120,7 @@ def register(subparsers) -> None:
                    help="draw the reachability map from the start")
     p.add_argument("--out", required=True, metavar="FILE.json", help="the paths")
     p.add_argument("--png", metavar="FILE", default=None, help="draw the paths on the map")
+    p.add_argument("--robot", metavar="NAME|FILE", default=None,
+                   help="refuse a map made for another robot (a registered name or a robot file)")
     p.add_argument("--json", action="store_true", help="print one line of JSON")
     p.set_defaults(func=_cmd_plan)

@@ -16,7 +16,12 @@ from dataclasses import dataclass
 from ..config import from_plain_dict, to_dict
 from ..errors import TravlibError
 
-__all__ = ["P3AT", "ROBOTS", "WHEEL_SHAPES", "RobotSpec"]
+__all__ = ["DESCRIPTIVE_FIELDS", "P3AT", "ROBOTS", "WHEEL_SHAPES", "RobotSpec", "require_same_robot",
+           "robot_of_card"]
+
+#: Fields that name or describe a robot rather than make it behave: :meth:`RobotSpec.differences` leaves
+#: them out (its own URDF is compared by ``urdf_sha256``, not by where the file lies).
+DESCRIPTIVE_FIELDS = ("name", "description", "sources", "urdf_file")
 
 #: Wheel collision shapes a generated URDF may use (:mod:`travlib.sim.urdf`).
 WHEEL_SHAPES = ("cylinder", "sphere_ring")
@@ -160,6 +165,11 @@ class RobotSpec:
         if the wheels did not slip (skid steering makes the real rate lower)."""
         return 2.0 * wheel_speed_mps / self.track_width_m
 
+    def differences(self, other: RobotSpec) -> list[str]:
+        """The fields in which ``other`` behaves differently (:data:`DESCRIPTIVE_FIELDS` left out)."""
+        a, b = self.to_dict(), other.to_dict()
+        return [k for k in a if k not in DESCRIPTIVE_FIELDS and a[k] != b.get(k)]
+
     def to_dict(self) -> dict:
         """Plain dict of the fields, the keys of a robot file (:func:`travlib.config.to_dict` without
         its type tag)."""
@@ -171,6 +181,27 @@ class RobotSpec:
     def from_dict(cls, data: dict) -> RobotSpec:
         """A spec from :meth:`to_dict`'s output (a ``__type__`` key is ignored); unknown keys are an error."""
         return from_plain_dict(cls, data)
+
+
+def robot_of_card(card: dict | None) -> RobotSpec | None:
+    """The robot a model card's training data was simulated with (``card["training"]["datasets"][i]
+    ["spec"]["run"]["robot"]``, a robot file's values included), or ``None`` when the card does not say."""
+    for d in ((card or {}).get("training") or {}).get("datasets") or []:
+        recorded = ((d.get("spec") or {}).get("run") or {}).get("robot")
+        if isinstance(recorded, dict):
+            return RobotSpec.from_dict(recorded)
+    return None
+
+
+def require_same_robot(have: RobotSpec | str, want: RobotSpec, what: str) -> None:
+    """Raise a one-line :class:`TravlibError` unless ``have`` (a spec, or only a name when that is all
+    ``what`` records) is the robot ``want`` (``--robot``): the same name and no field that behaves
+    differently (:meth:`RobotSpec.differences`)."""
+    name = have if isinstance(have, str) else have.name
+    diff = [] if isinstance(have, str) else have.differences(want)
+    if name != want.name or diff:
+        extra = f" (they differ in {', '.join(diff[:4])}{' ...' if len(diff) > 4 else ''})" if diff else ""
+        raise TravlibError(f"{what} is for robot {name!r}, not for --robot {want.name!r}{extra}")
 
 
 #: The simulated Pioneer 3-AT: the paper's robot as its authors simulated it.

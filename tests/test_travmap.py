@@ -42,3 +42,22 @@ def test_files_that_are_not_maps(tmp_path):
                           ("c.npz", "inconsistent map arrays"), ("none.npz", "no such traversability map")):
         with pytest.raises(TravlibError, match=message):
             read_map(tmp_path / name)
+
+
+def test_planning_prob_at_reads_the_move_from_rest_where_asked():
+    from dataclasses import replace
+
+    import numpy as np
+
+    from travlib.travmap import TraversabilityMap
+
+    prob = np.full((8, 3, 3), 0.5, np.float32)
+    tmap = TraversabilityMap(prob, 2 * np.pi * np.arange(8) / 8, np.arange(3) * 0.1, np.arange(3) * 0.1,
+                             np.full((3, 3), 0.9, np.float32), move_prob=np.full_like(prob, 0.99),
+                             move_prob_rest=np.full_like(prob, 0.9))
+    got = tmap.planning_prob_at([0.1, 0.1, 5.0], [0.1, 0.1, 0.1], [0.0, 0.0, 0.0],
+                                from_rest=[False, True, True])
+    assert got[0] == np.float32(0.99) and got[1] == np.float32(0.9) and np.isnan(got[2])
+    assert tmap.planning_prob_at(0.1, 0.1, 0.0, from_rest=True) == np.float32(0.9)
+    plain = replace(tmap, move_prob_rest=None)
+    assert plain.planning_prob_at(0.1, 0.1, 0.0, from_rest=True) == np.float32(0.99)

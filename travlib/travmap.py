@@ -231,10 +231,14 @@ class TraversabilityMap:
         p = self.prob[self.heading_index(yaw_rad), r, c].astype(np.float64)
         return np.where(inside, p, np.nan)
 
-    def planning_prob_at(self, x_m, y_m, yaw_rad) -> np.ndarray:
-        """Like :meth:`prob_at`, of what the planner multiplies (:attr:`planning_prob`)."""
+    def planning_prob_at(self, x_m, y_m, yaw_rad, from_rest=False) -> np.ndarray:
+        """Like :meth:`prob_at`, of what the planner multiplies (:attr:`planning_prob`); where ``from_rest``
+        (bool, broadcast against the points), the move from rest (``move_prob_rest``) if the map has it."""
         r, c, inside = self.cell_index(x_m, y_m)
-        p = self.planning_prob[self.heading_index(yaw_rad), r, c].astype(np.float64)
+        k = self.heading_index(yaw_rad)
+        p = self.planning_prob[k, r, c].astype(np.float64)
+        if self.move_prob_rest is not None and np.any(from_rest):
+            p = np.where(from_rest, self.move_prob_rest[k, r, c].astype(np.float64), p)
         return np.where(inside, p, np.nan)
 
     def crop(self, x_range_m: tuple[float, float], y_range_m: tuple[float, float]) -> TraversabilityMap:

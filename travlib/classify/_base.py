@@ -71,6 +71,7 @@ class Model:
             raise ModelError(f"unknown label kind {label_kind!r}; choose {' or '.join(LABEL_KINDS)}")
         self.label_kind = label_kind
         self.robot = robot
+        self._robot_spec = None   # the training data's robot, once known (:attr:`robot_spec`)
         self.patch = patch
         self.card: dict = {}
 
@@ -183,14 +184,12 @@ class Model:
         its training data was simulated with (from the split while training, then from the card's
         ``training`` entry: a robot file's robot needs no registry), else the registered robot of its
         name."""
-        spec = getattr(self, "_robot_spec", None)
-        if spec is None:
+        if self._robot_spec is None:
             from ..sim.robot_spec import robot_of_card
             from ..sim.robots import get_robot
 
-            spec = robot_of_card(self.card) or get_robot(self.robot)
-            self._robot_spec = spec
-        return spec
+            self._robot_spec = robot_of_card(self.card) or get_robot(self.robot)
+        return self._robot_spec
 
     # ------------------------------------------------------------------ cards
     def _add_planning(self, split) -> None:

@@ -298,13 +298,10 @@ def robot_spec_of(meta: dict):
     """The :class:`~travlib.sim.robot_spec.RobotSpec` a dataset was simulated with: the one its config
     records (``meta["config"]["run"]["robot"]``, the values of a robot file included), else the
     registered robot of its ``robot`` name."""
-    from ..sim.robot_spec import RobotSpec
+    from ..sim.robot_spec import recorded_robot
     from ..sim.robots import get_robot
 
-    recorded = ((meta.get("config") or {}).get("run") or {}).get("robot")
-    if isinstance(recorded, dict):
-        return RobotSpec.from_dict(recorded)
-    return get_robot(meta.get("robot") or recorded)
+    return recorded_robot(meta.get("config")) or get_robot(meta.get("robot"))
 
 
 def resolve_dataset(name_or_path, progress: bool = False, profile=None):

@@ -149,12 +149,11 @@ def dense_map(heightmap: Heightmap, model=None, turn_model=None, orientations: i
                                         scheduler=scheduler, threads=threads, progress=progress)
     turn_oriented = (0.5 * (turn_ccw + turn_cw)).astype(np.float32)
     turn_prob = turn_oriented.mean(axis=0).astype(np.float32)
-    smooth = ((getattr(model, "card", None) or {}).get("planning") or {}).get("smooth")
-    relief = relief_map(heightmap, x_m, y_m, 0.5 * float(model.patch.side_m)) if smooth else None
-    move = move_proba(model, prob, None if relief is None else relief[None]).astype(np.float32)
-    from_rest = ((getattr(model, "card", None) or {}).get("planning") or {}).get("from_rest")
-    move_rest = None if not from_rest else move_proba(model, prob, None if relief is None else relief[None],
-                                                      from_rest=True).astype(np.float32)
+    planning = (getattr(model, "card", None) or {}).get("planning") or {}
+    smooth, from_rest = planning.get("smooth"), planning.get("from_rest")
+    relief = relief_map(heightmap, x_m, y_m, 0.5 * float(model.patch.side_m))[None] if smooth else None
+    move = move_proba(model, prob, relief).astype(np.float32)
+    move_rest = move_proba(model, prob, relief, from_rest=True).astype(np.float32) if from_rest else None
     robot = getattr(model, "robot_spec", None) or model.robot   # a model of a robot file's robot has its spec
     pose_ok = np.stack([feasible_poses(heightmap, *np.meshgrid(x_m, y_m), yaw, robot)
                         for yaw in heading_yaws(kt)])
@@ -177,7 +176,7 @@ def dense_map(heightmap: Heightmap, model=None, turn_model=None, orientations: i
                            "patch's inscribed disc) is at most the card's relief_max_m" if smooth else "") +
                           ("; move_prob_rest = the same with the card's from_rest map (a move started at "
                            "rest)" if from_rest else ""))
-                         if (getattr(model, "card", None) or {}).get("planning") else "move_prob = prob (the "
+                         if planning else "move_prob = prob (the "
                          "model's card has no planning map)",
             "pose_rule_feasible": "pose_ok: travlib.mapping.feasible_poses at the cell centre, robot "
                                   f"{model.robot!r}",

@@ -76,19 +76,18 @@ def _cmd_map(args: argparse.Namespace) -> int:
     for p in outputs:
         _check_writable(p)
     hm = heightmap_from_args(args.heightmap, args)
-    model = _model_arg(args.model)
-    turn = False if args.no_turn else _model_arg(args.turn_model)
+    model = resolve_model(_model_arg(args.model), "cnn")   # None: the shipped model
+    turn = False if args.no_turn else resolve_model(_model_arg(args.turn_model), "turn-cnn")
     if args.robot is not None:   # the models must be this robot's
         from ..sim.robot_spec import require_same_robot
         from ..sim.run_config import robot_from_arg
 
         want, _ = robot_from_arg(args.robot)
-        for m, kind, flag in ((model, "cnn", "--model"), (turn, "turn-cnn", "--turn-model")):
+        for m, flag in ((model, "--model"), (turn, "--turn-model")):
             if m is not False:
-                m = resolve_model(m, kind)   # None: the shipped model
                 require_same_robot(m.robot_spec, want, f"the {m.kind} model ({flag})")
     for m in (model, turn):
-        if m not in (None, False) and choose_method(m) == "per-patch":
+        if m is not False and choose_method(m) == "per-patch":
             print(f"travlib: note: the {m.kind} model is not an offset-invariant CNN: evaluating every patch "
                   "one by one (exact, much slower)", file=sys.stderr)
     tmap = dense_map(hm, model, turn, orientations=args.orientations, stride_m=args.stride_m,

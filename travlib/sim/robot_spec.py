@@ -16,8 +16,8 @@ from dataclasses import dataclass
 from ..config import from_plain_dict, to_dict
 from ..errors import TravlibError
 
-__all__ = ["DESCRIPTIVE_FIELDS", "P3AT", "ROBOTS", "WHEEL_SHAPES", "RobotSpec", "require_same_robot",
-           "robot_of_card"]
+__all__ = ["DESCRIPTIVE_FIELDS", "P3AT", "ROBOTS", "WHEEL_SHAPES", "RobotSpec", "recorded_robot",
+           "require_same_robot", "robot_of_card"]
 
 #: Fields that name or describe a robot rather than make it behave: :meth:`RobotSpec.differences` leaves
 #: them out (its own URDF is compared by ``urdf_sha256``, not by where the file lies).
@@ -183,13 +183,20 @@ class RobotSpec:
         return from_plain_dict(cls, data)
 
 
+def recorded_robot(dataset_config: dict | None) -> RobotSpec | None:
+    """The robot a dataset's config (its ``meta["config"]``, or a card's ``spec`` of it) records in
+    ``["run"]["robot"]``, a robot file's values included; ``None`` when it records only a name."""
+    recorded = ((dataset_config or {}).get("run") or {}).get("robot")
+    return RobotSpec.from_dict(recorded) if isinstance(recorded, dict) else None
+
+
 def robot_of_card(card: dict | None) -> RobotSpec | None:
-    """The robot a model card's training data was simulated with (``card["training"]["datasets"][i]
-    ["spec"]["run"]["robot"]``, a robot file's values included), or ``None`` when the card does not say."""
+    """The robot a model card's training data was simulated with (:func:`recorded_robot` of each
+    ``card["training"]["datasets"][i]["spec"]``), or ``None`` when the card does not say."""
     for d in ((card or {}).get("training") or {}).get("datasets") or []:
-        recorded = ((d.get("spec") or {}).get("run") or {}).get("robot")
-        if isinstance(recorded, dict):
-            return RobotSpec.from_dict(recorded)
+        spec = recorded_robot(d.get("spec"))
+        if spec is not None:
+            return spec
     return None
 
 

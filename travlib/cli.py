@@ -21,7 +21,7 @@ from .errors import TravlibError
 
 #: Modules whose ``register(subparsers)`` adds commands, in ``--help`` order.
 COMMAND_MODULES = ["travlib.cli", "travlib.sim.cli", "travlib.recorded.cli", "travlib.classify.cli",
-                   "travlib.mapping.cli", "travlib.plan.cli"]
+                   "travlib.mapping.cli", "travlib.plan.cli", "travlib.ros.cli"]
 
 
 # ----------------------------------------------------------------- commands
@@ -152,7 +152,8 @@ def register(subparsers) -> None:
     p = subparsers.add_parser("info", help="read a heightmap and print its size and scale",
                               description="Read a heightmap (registered name, GeoTIFF, or PNG/.npy with "
                                           "--resolution and --height-range) and describe it.")
-    p.add_argument("source", help="registered map name, .tif, .png or .npy")
+    p.add_argument("source", help="registered map name, .tif, .png, .npy or a ROS bag (.bag, .mcap, "
+                                  "rosbag2 folder)")
     add_heightmap_source_args(p)
     p.add_argument("--json", action="store_true", help="print one line of JSON")
     p.set_defaults(func=_cmd_info)

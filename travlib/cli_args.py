@@ -15,18 +15,63 @@ import sys
 
 
 def add_heightmap_source_args(parser: argparse.ArgumentParser) -> None:
-    """``--resolution M --height-range M``: the scale of a PNG (or ``.npy``) heightmap."""
+    """``--resolution M --height-range M``: the scale of a PNG (or ``.npy``) heightmap;
+    ``--topic T --layer L --at-time S``: which grid map of a ROS bag."""
     parser.add_argument("--resolution", type=float, metavar="M", default=None,
                         help="metres per pixel of a PNG or .npy heightmap")
     parser.add_argument("--height-range", type=float, metavar="M", default=None,
                         help="metres of the largest gray value of a PNG heightmap")
+    parser.add_argument("--topic", metavar="TOPIC", default=None,
+                        help="the grid_map_msgs/GridMap topic of a bag (default: its only one)")
+    parser.add_argument("--layer", metavar="LAYER", default=None,
+                        help="the grid map layer holding heights (default: elevation)")
+    parser.add_argument("--at-time", type=float, metavar="S", default=None,
+                        help="the bag's message nearest S seconds after its start (default: the last)")
+
+
+def _bag_args(args: argparse.Namespace) -> dict:
+    return {"topic": getattr(args, "topic", None), "layer": getattr(args, "layer", None),
+            "at_time_s": getattr(args, "at_time", None)}
 
 
 def heightmap_from_args(source: str, args: argparse.Namespace):
-    """Read ``source`` (registered name, GeoTIFF, PNG or .npy) with the scale flags of ``args``."""
+    """Read ``source`` (registered name, GeoTIFF, PNG, .npy or a bag) with the flags of ``args``."""
     from .sources import read_heightmap
 
-    return read_heightmap(source, resolution_m=args.resolution, height_range_m=args.height_range)
+    return read_heightmap(source, resolution_m=args.resolution, height_range_m=args.height_range,
+                          **_bag_args(args))
+
+
+def heightmap_file_from_args(source: str, args: argparse.Namespace) -> str:
+    """``source`` as commands that keep a *file* name read it (simulate, import-runs): a bag's grid
+    map is written once as a GeoTIFF in the cache (``bag_heightmaps/``, named by the bag's bytes and
+    the chosen topic, layer and time) and that file is returned; any other source is returned as is
+    (after checking that the bag flags were not given for it)."""
+    from .ros._bag import is_bag
+
+    picks = _bag_args(args)
+    if not is_bag(source):
+        if any(v is not None for v in picks.values()):
+            from .errors import HeightmapError
+
+            raise HeightmapError(f"--topic, --layer and --at-time are for bags (.bag, .mcap, .db3 or a "
+                                 f"rosbag2 folder), not {source}")
+        return source
+    import hashlib
+    import json
+    from pathlib import Path
+
+    from .cache import cache_root
+    from .io import save_geotiff
+
+    hm = heightmap_from_args(source, args)
+    digest = hashlib.sha256(json.dumps({"meta": hm.meta, "res": hm.resolution_m}, sort_keys=True,
+                                       default=str).encode() + hm.heights_m.tobytes()).hexdigest()[:16]
+    out = Path(cache_root()) / "bag_heightmaps" / f"{Path(source).stem}-{digest}.tif"
+    if not out.is_file():
+        out.parent.mkdir(parents=True, exist_ok=True)
+        save_geotiff(hm, out)
+    return str(out)
 
 
 def add_robot_arg(parser: argparse.ArgumentParser, help_text: str | None = None) -> None:

@@ -24,6 +24,7 @@ key                    shape, dtype     meaning
 ``turn_prob_cw``                        succeeds) facing ``turn_yaw_rad[k]`` (optional)
 ``pose_ok``            (Kt, R, C) bool  the robot's body fits at the cell's pose facing
                                         ``turn_yaw_rad[k]`` (optional)
+``elevation_m``        (R, C) f4        the heightmap's height at the cell centre [m] (optional)
 ``meta``               JSON text        heightmap, method, timing, versions, format (optional)
 =====================  ===============  ==============================================
 
@@ -141,6 +142,9 @@ class TraversabilityMap:
     move_prob_rest : numpy.ndarray or None
         ``(K, R, C)`` float32, like ``move_prob`` for a move the robot starts at rest (after a turn in
         place, or at the path's start); ``None``: the planner uses ``move_prob`` for those too.
+    elevation_m : numpy.ndarray or None
+        ``(R, C)`` float32, the heightmap's height at the cell centre [m] (bilinear; NaN unknown), for
+        exports that carry an elevation layer (:mod:`travlib.ros`). ``None``: not kept.
     """
 
     prob: np.ndarray
@@ -161,6 +165,7 @@ class TraversabilityMap:
     turn_prob_cw: np.ndarray | None = None
     pose_ok: np.ndarray | None = None
     move_prob_rest: np.ndarray | None = None
+    elevation_m: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         if self.lattice_yaw_rad is None:
@@ -254,7 +259,8 @@ class TraversabilityMap:
             self.turn_lattice_yaw_rad, dict(self.meta), f"{self.name}-crop",
             *(None if a is None else a[:, r0:r1, c0:c1]
               for a in (self.move_prob, self.turn_prob_ccw, self.turn_prob_cw, self.pose_ok,
-                        self.move_prob_rest)))
+                        self.move_prob_rest)),
+            None if self.elevation_m is None else self.elevation_m[r0:r1, c0:c1])
 
     # ------------------------------------------------------------ file
     def save(self, path) -> Path:
@@ -270,7 +276,7 @@ class TraversabilityMap:
         if self.turn_prob_oriented is not None:
             arrays.update(turn_prob_oriented=self.turn_prob_oriented, turn_yaw_rad=self.turn_yaw_rad,
                           turn_lattice_yaw_rad=self.turn_lattice_yaw_rad)
-        for key in ("move_prob", "turn_prob_ccw", "turn_prob_cw", "pose_ok", "move_prob_rest"):
+        for key in ("move_prob", "turn_prob_ccw", "turn_prob_cw", "pose_ok", "move_prob_rest", "elevation_m"):
             if getattr(self, key) is not None:
                 arrays[key] = getattr(self, key)
         try:
@@ -330,6 +336,9 @@ def read_map(path) -> TraversabilityMap:
         if key in data and (data[key].ndim != 3 or data[key].shape[1:] != prob.shape[1:]):
             raise TravlibError(f"{path}: {key} {data[key].shape} does not match the map's cells "
                                f"{prob.shape[1:]}")
+    if "elevation_m" in data and data["elevation_m"].shape != prob.shape[1:]:
+        raise TravlibError(f"{path}: elevation_m {data['elevation_m'].shape} does not match the map's cells "
+                           f"{prob.shape[1:]}")
     if min(prob.shape[1:]) < 2:
         raise TravlibError(f"{path}: a map needs at least 2 x 2 cells, has {prob.shape[1:]}")
     return TraversabilityMap(
@@ -340,4 +349,4 @@ def read_map(path) -> TraversabilityMap:
         turn_lattice_yaw_rad=data.get("turn_lattice_yaw_rad"), meta=meta, name=path.stem,
         move_prob=data.get("move_prob"), turn_prob_ccw=data.get("turn_prob_ccw"),
         turn_prob_cw=data.get("turn_prob_cw"), pose_ok=data.get("pose_ok"),
-        move_prob_rest=data.get("move_prob_rest"))
+        move_prob_rest=data.get("move_prob_rest"), elevation_m=data.get("elevation_m"))

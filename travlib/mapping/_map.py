@@ -160,8 +160,11 @@ def dense_map(heightmap: Heightmap, model=None, turn_model=None, orientations: i
     seconds = time.perf_counter() - t0
     from ..cache import library_version
 
+    where = {k: heightmap.meta[k] for k in ("frame_id", "origin_m", "stamp_ns", "topic", "layer")
+             if k in heightmap.meta}   # a bag's grid map: where it lies (travlib.ros)
     meta = {"heightmap": {"name": heightmap.name, "shape": list(heightmap.shape),
-                          "resolution_m": heightmap.resolution_m, "source": heightmap.meta.get("source")},
+                          "resolution_m": heightmap.resolution_m, "source": heightmap.meta.get("source"),
+                          **where},
             "stride_m": float(stride_m), "method": how, "tile_px": int(tile_px),
             "seconds": round(seconds, 4), "seconds_traversability": round(seconds_trav, 4),
             "pose_rule": "nearest half-point of the heading's lattice (travlib.mapping._poses)",
@@ -187,4 +190,5 @@ def dense_map(heightmap: Heightmap, model=None, turn_model=None, orientations: i
                              turn_prob_oriented=turn_oriented, turn_yaw_rad=heading_yaws(kt),
                              turn_lattice_yaw_rad=lattice_yaws(kt), meta=meta, move_prob=move,
                              turn_prob_ccw=turn_ccw, turn_prob_cw=turn_cw, pose_ok=pose_ok,
-                             move_prob_rest=move_rest)
+                             move_prob_rest=move_rest,
+                             elevation_m=heightmap.height_at(*np.meshgrid(x_m, y_m)).astype(np.float32))

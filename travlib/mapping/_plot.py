@@ -133,13 +133,15 @@ def source_georeference(source) -> tuple[float, float, object] | None:
             return float(t.c), float(t.f + ds.height * t.e), ds.crs
 
 
-def save_geotiff(tmap, path, left_m: float = 0.0, bottom_m: float = 0.0, crs=None) -> Path:
+def save_geotiff(tmap, path, left_m: float = 0.0, bottom_m: float = 0.0, crs=None,
+                 headings=None) -> Path:
     """Write the map as a float32 GeoTIFF aligned with its heightmap (NaN = unknown).
 
     Bands: 1 = minimum over headings, ``2 .. K+1`` = heading ``k = band - 2``, ``K+2`` =
-    ``turn_prob``. Cell ``(r, c)`` covers ``[c s, (c+1) s] x [r s, (r+1) s]`` in the
-    heightmap's frame, whose origin is the heightmap file's lower-left corner
-    ``(left_m, bottom_m)`` (``(0, 0)`` for PNG and registered maps, as
+    ``turn_prob``; with ``headings`` (indices), only those headings between the two. Each band's
+    description names it (``min_prob``, ``prob_yaw_11.25deg``, ``turn_prob``). Cell ``(r, c)``
+    covers ``[c s, (c+1) s] x [r s, (r+1) s]`` in the heightmap's frame, whose origin is the
+    heightmap file's lower-left corner ``(left_m, bottom_m)`` (``(0, 0)`` for PNG and registered maps, as
     :func:`travlib.io.save_geotiff` writes them).
     """
     import rasterio
@@ -150,8 +152,9 @@ def save_geotiff(tmap, path, left_m: float = 0.0, bottom_m: float = 0.0, crs=Non
     path = Path(path)
     s = tmap.stride_m
     r, c = tmap.shape
-    bands = [tmap.min_prob(), *tmap.prob, tmap.turn_prob]
-    names = ["min_prob"] + [f"prob_yaw_{np.degrees(y):.2f}deg" for y in tmap.yaw_rad] + ["turn_prob"]
+    ks = range(tmap.orientations) if headings is None else list(headings)
+    bands = [tmap.min_prob(), *(tmap.prob[k] for k in ks), tmap.turn_prob]
+    names = ["min_prob"] + [f"prob_yaw_{np.degrees(tmap.yaw_rad[k]):.2f}deg" for k in ks] + ["turn_prob"]
     x0 = left_m + float(tmap.x_m[0]) - s / 2
     y0 = bottom_m + float(tmap.y_m[0]) - s / 2
     try:

@@ -135,7 +135,8 @@ def register(subparsers) -> None:
         description="Evaluate the traversability model densely: one probability per cell of side "
                     "--stride-m and per heading (--orientations), plus turnability; write an .npz "
                     "(and optionally a PNG overlay and a GeoTIFF aligned with the input).")
-    p.add_argument("heightmap", help="registered map name, .tif, .png or .npy")
+    p.add_argument("heightmap", help="registered map name, .tif, .png, .npy or a ROS bag of grid maps (.bag, "
+                                      ".mcap, rosbag2 folder; --topic, --layer, --at-time)")
     add_heightmap_source_args(p)
     p.add_argument("--model", metavar="MODEL", default=None,
                    help="traversability model file, or 'cnn' (default: the shipped CNN of --robot, "

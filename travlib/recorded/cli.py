@@ -31,9 +31,11 @@ def _cmd_import(args: argparse.Namespace) -> int:
     from ._import import dumps, import_runs
 
     robot, _ = robot_arg(args.robot)
+    from ..cli_args import heightmap_file_from_args
+
     rep = import_runs(
         args.files,
-        args.heightmap,
+        heightmap_file_from_args(args.heightmap, args),   # a bag's grid map: a GeoTIFF in the cache
         args.out,
         fmt=args.format,
         resolution_m=args.resolution,
@@ -164,7 +166,8 @@ def register(subparsers) -> None:
         "a dataset folder as simulate does.",
     )
     p.add_argument("files", nargs="+", metavar="FILE", help="CSV or Parquet files of recorded runs")
-    p.add_argument("--heightmap", required=True, metavar="HM", help="registered map, GeoTIFF, PNG or .npy")
+    p.add_argument("--heightmap", required=True, metavar="HM",
+                   help="registered map, GeoTIFF, PNG, .npy or a bag")
     add_heightmap_source_args(p)
     p.add_argument(
         "--format",

@@ -44,7 +44,9 @@ def spec_from_args(args: argparse.Namespace):
         size = {"n_runs": args.runs, "target_samples": None}
     elif args.samples is not None:
         size = {"n_runs": None, "target_samples": args.samples}
-    name = args.set
+    from ..cli_args import heightmap_file_from_args
+
+    name = heightmap_file_from_args(args.set, args)   # a bag's grid map: a GeoTIFF in the cache
     registered = (name in DATASET_SEEDS or registered_map(name) is not None or name in MAP_GROUPS
                   or name in TERRAIN_SETS)
     if registered and (args.resolution is not None or args.height_range is not None):
@@ -59,7 +61,7 @@ def spec_from_args(args: argparse.Namespace):
             if not path.exists():
                 raise TravlibError(f"no such file, terrain set or registered map: {name!r}")
             source = str(path.resolve())
-        spec = DatasetSpec(name=Path(name).stem + ("_turn" if args.turn else ""), source=source,
+        spec = DatasetSpec(name=Path(args.set).stem + ("_turn" if args.turn else ""), source=source,
                            mode="turn" if args.turn else "straight",
                            resolution_m=args.resolution, height_range_m=args.height_range,
                            **(size or {"target_samples": current_profile().real_samples}))

@@ -9,7 +9,9 @@ Probability to cell value (each a documented rule, tested against an independent
 * **nav2 map_server image** (``--to nav2``): in ``raw`` mode (the default) the pixel *is* that
   occupancy (0-100) and unknown is 255, which map_server's raw mode reads back exactly; in
   ``trinary`` mode pixels are 0 (occupied: ``1 - P > occupied_thresh``), 254 (free:
-  ``1 - P < free_thresh``) or 205 (unknown, or in between), as ``map_saver`` writes them; in
+  ``1 - P < free_thresh``) or, for unknown cells and those in between, the gray whose occupancy is
+  halfway between the thresholds (140 for 0.25 / 0.65: map_saver's 205 would read back as free
+  under the thresholds it writes, 0.25); in
   ``scale`` mode a PNG with alpha: gray ``round(255 P)``, transparent where unknown.
   ``costmap_2d``'s static layer turns occupancy into cost: with ``trinary_costmap: false`` it
   keeps the grades, with the default ``true`` only free / lethal / unknown.
@@ -79,8 +81,8 @@ def map_frame(tmap, frame_id: str | None = None, origin_m: Sequence[float] | Non
             geo = source_georeference(hm_meta.get("source")) if hm_meta.get("source") else None
             origin_m = (geo[0], geo[1]) if geo is not None else (0.0, 0.0)
     s = float(tmap.stride_m)
-    x0 = float(origin_m[0]) + float(tmap.x_m[0]) - s / 2
-    y0 = float(origin_m[1]) + float(tmap.y_m[0]) - s / 2
+    x0 = round(float(origin_m[0]) + float(tmap.x_m[0]) - s / 2, 9)   # to the nm: no 1.9999999999999998
+    y0 = round(float(origin_m[1]) + float(tmap.y_m[0]) - s / 2, 9)
     stamp = int(tmap.meta.get("heightmap", {}).get("stamp_ns") or 0)
     return GridFrame(frame_id=frame_id, origin_m=(x0, y0), resolution_m=s, shape=tuple(tmap.shape),
                      stamp_ns=stamp)
@@ -165,8 +167,9 @@ def export_nav2(tmap, out: Path, frame: GridFrame, headings: list[int], mode: st
             img, suffix = np.where(occ < 0, 255, occ).astype(np.uint8), ".pgm"
         elif mode == "trinary":
             o = occ.astype(np.float64) / 100.0
-            graded = np.where(o > occupied_thresh, 0, np.where(o < free_thresh, 254, 205))
-            img = np.where(occ < 0, 205, graded)
+            middle = int(round(255 * (1 - (free_thresh + occupied_thresh) / 2)))   # unknown
+            graded = np.where(o > occupied_thresh, 0, np.where(o < free_thresh, 254, middle))
+            img = np.where(occ < 0, middle, graded)
             suffix = ".pgm"
         else:
             p = np.asarray(prob, np.float64)

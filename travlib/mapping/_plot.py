@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import warnings
 from pathlib import Path
 
 import numpy as np
@@ -117,60 +116,9 @@ def save_png(tmap, path, heightmap: Heightmap | None = None, dpi: int = 150) -> 
     return path
 
 
-def source_georeference(source) -> tuple[float, float, object] | None:
-    """``(left_m, bottom_m, crs)`` of a GeoTIFF heightmap file, or ``None`` for other sources."""
-    p = Path(str(source))
-    if p.suffix.lower() not in (".tif", ".tiff") or not p.is_file():
-        return None
-    import rasterio
-    from rasterio.errors import NotGeoreferencedWarning
-
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", NotGeoreferencedWarning)
-        warnings.simplefilter("ignore", PendingDeprecationWarning)
-        with rasterio.open(p) as ds:
-            t = ds.transform
-            return float(t.c), float(t.f + ds.height * t.e), ds.crs
-
-
 def save_geotiff(tmap, path, left_m: float = 0.0, bottom_m: float = 0.0, crs=None,
                  headings=None) -> Path:
-    """Write the map as a float32 GeoTIFF aligned with its heightmap (NaN = unknown).
+    """:func:`travlib.io.save_map_geotiff` (bands, frame: there); a failure is a :class:`MappingError`."""
+    from ..io import save_map_geotiff
 
-    Bands: 1 = minimum over headings, ``2 .. K+1`` = heading ``k = band - 2``, ``K+2`` =
-    ``turn_prob``; with ``headings`` (indices), only those headings between the two. Each band's
-    description names it (``min_prob``, ``prob_yaw_11.25deg``, ``turn_prob``). Cell ``(r, c)``
-    covers ``[c s, (c+1) s] x [r s, (r+1) s]`` in the heightmap's frame, whose origin is the
-    heightmap file's lower-left corner ``(left_m, bottom_m)`` (``(0, 0)`` for PNG and registered maps, as
-    :func:`travlib.io.save_geotiff` writes them).
-    """
-    import rasterio
-    from rasterio.transform import from_origin
-
-    from ..cache import atomic_path
-
-    path = Path(path)
-    s = tmap.stride_m
-    r, c = tmap.shape
-    ks = range(tmap.orientations) if headings is None else list(headings)
-    bands = [tmap.min_prob(), *(tmap.prob[k] for k in ks), tmap.turn_prob]
-    names = ["min_prob"] + [f"prob_yaw_{np.degrees(tmap.yaw_rad[k]):.2f}deg" for k in ks] + ["turn_prob"]
-    x0 = left_m + float(tmap.x_m[0]) - s / 2
-    y0 = bottom_m + float(tmap.y_m[0]) - s / 2
-    try:
-        with atomic_path(path) as tmp, warnings.catch_warnings():
-            warnings.simplefilter("ignore", PendingDeprecationWarning)
-            profile = dict(driver="GTiff", height=r, width=c, count=len(bands), dtype="float32",
-                           nodata=np.nan, transform=from_origin(x0, y0 + r * s, s, s), compress="deflate",
-                           predictor=3)
-            if crs is not None:
-                profile["crs"] = crs
-            with rasterio.open(tmp, "w", **profile) as ds:
-                for n, (band, name) in enumerate(zip(bands, names, strict=True), start=1):
-                    ds.write(np.flipud(np.asarray(band, np.float32)), n)
-                    ds.set_band_description(n, name)
-                ds.update_tags(travlib_frame="x right, y up; row 0 of this file is the top (max y) edge",
-                               travlib_stride_m=str(s))
-    except (OSError, rasterio.errors.RasterioIOError) as exc:
-        raise MappingError(f"cannot write {path}: {exc}") from None
-    return path
+    return save_map_geotiff(tmap, path, left_m, bottom_m, crs, headings, error=MappingError)

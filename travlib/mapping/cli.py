@@ -68,9 +68,10 @@ def _check_writable(path: Path) -> None:
 
 def _cmd_map(args: argparse.Namespace) -> int:
     from ..cli_args import heightmap_from_args
+    from ..io import source_georeference
     from ._dense import resolve_model
     from ._map import dense_map
-    from ._plot import save_geotiff, save_png, source_georeference
+    from ._plot import save_geotiff, save_png
 
     outputs = [Path(p) for p in (args.out, args.png, args.geotiff) if p is not None]
     if not args.out.endswith(".npz"):

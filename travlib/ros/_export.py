@@ -76,7 +76,7 @@ def map_frame(tmap, frame_id: str | None = None, origin_m: Sequence[float] | Non
         if hm_meta.get("origin_m") is not None:
             origin_m = hm_meta["origin_m"]
         else:
-            from ..mapping._plot import source_georeference
+            from ..io import source_georeference
 
             geo = source_georeference(hm_meta.get("source")) if hm_meta.get("source") else None
             origin_m = (geo[0], geo[1]) if geo is not None else (0.0, 0.0)
@@ -262,13 +262,13 @@ def export_map(tmap, to: str, out, *, headings_deg: Sequence[float] | None = Non
         elev = elevation if elevation is not None else getattr(tmap, "elevation_m", None)
         files = export_bag(tmap, out, frame, every, topic=topic, elevation=elev)
     else:
-        from ..mapping._plot import save_geotiff
+        from ..io import save_map_geotiff
 
         if out.suffix.lower() not in (".tif", ".tiff"):
             raise ExportError(f"--to geotiff needs --out FILE.tif, got {out}")
         left = frame.origin_m[0] - (float(tmap.x_m[0]) - tmap.stride_m / 2)
         bottom = frame.origin_m[1] - (float(tmap.y_m[0]) - tmap.stride_m / 2)
-        files = [save_geotiff(tmap, out, left, bottom, headings=every)]
+        files = [save_map_geotiff(tmap, out, left, bottom, headings=every, error=ExportError)]
     return {"to": to, "out": str(out), "files": [str(f) for f in files], "frame_id": frame.frame_id,
             "origin_m": [round(v, 6) for v in frame.origin_m], "resolution_m": frame.resolution_m,
             "cells": [int(v) for v in frame.shape],

@@ -24,6 +24,9 @@ def _cmd_export(args: argparse.Namespace) -> int:
     from ._export import export_map
 
     tmap = read_map(args.map)
+    if args.to == "bag" and tmap.elevation_m is None:
+        print(f"travlib: note: {args.map} keeps no elevation_m (a map made before travlib kept it): the bag "
+              "has no elevation layer; make the map again to get one", file=sys.stderr)
     info = export_map(
         tmap, args.to, args.out,
         headings_deg=None if args.headings is None else _floats(args.headings, "--headings"),

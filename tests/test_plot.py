@@ -19,7 +19,7 @@ def test_plot_run_defaults_to_the_default_robots_threshold():
     import matplotlib.pyplot as plt
 
     from travlib.plot import LABEL_COLOURS, plot_run
-    from travlib.sim.robot_spec import DEFAULT_ROBOT, ROBOTS
+    from travlib.robot_spec import DEFAULT_ROBOT, ROBOTS
 
     d = ROBOTS[DEFAULT_ROBOT].scaled.threshold_m
     progress = np.full(20, d + 0.01)
@@ -38,7 +38,7 @@ def test_plot_patch_extent(side_m):
     import matplotlib.pyplot as plt
 
     from travlib.plot import plot_patch
-    from travlib.sim.robot_spec import DEFAULT_ROBOT, ROBOTS
+    from travlib.robot_spec import DEFAULT_ROBOT, ROBOTS
 
     im = plot_patch(np.zeros((60, 60)), side_m=side_m)
     h = (side_m or ROBOTS[DEFAULT_ROBOT].scaled.patch_side_m) / 2

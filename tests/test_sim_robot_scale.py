@@ -10,10 +10,11 @@ import pytest
 
 from travlib.config import config_hash
 from travlib.errors import TravlibError
+from travlib.patches import PatchConfig
+from travlib.robot_spec import HUSKY, P3AT, SCALE_RULES, RobotScale
 from travlib.sim import RunConfig, get_robot, load_robot_file
 from travlib.sim.dataset import dataset_spec
 from travlib.sim.labels import LabelConfig
-from travlib.sim.robot_spec import HUSKY, P3AT, SCALE_RULES, RobotScale
 
 
 def test_the_p3at_gets_the_papers_numbers():
@@ -49,7 +50,7 @@ def test_a_larger_robot_is_asked_in_proportion():
     assert s.plan_spacing_m == pytest.approx(0.36)
     # whole millimetre pixels
     assert round(HUSKY.scaled.patch_side_m / HUSKY.scaled.patch_px * 1000, 9) % 1 == 0
-    assert big.patch_config().side_m == s.patch_side_m
+    assert PatchConfig.for_robot(big).side_m == s.patch_side_m
 
 
 def test_a_robot_file_sets_its_scale(tmp_path):
@@ -79,7 +80,7 @@ def test_configs_move_to_another_robot():
     with pytest.raises(TravlibError, match="below 1.655 m"):
         RunConfig(robot="husky", edge_margin_m=0.85)
     spec = dataset_spec("evaluation", robot="husky")
-    assert spec.patch == HUSKY.patch_config() and spec.labels == LabelConfig.for_robot(HUSKY)
+    assert spec.patch == PatchConfig.for_robot(HUSKY) and spec.labels == LabelConfig.for_robot(HUSKY)
     assert spec.run.speed_mps == HUSKY.scaled.drive_speed_mps
     moved = dataclasses.replace(dataset_spec("evaluation"), robot="husky")   # what `--robot husky` does
     assert moved.patch == spec.patch and moved.labels == spec.labels and moved.run == spec.run

@@ -70,7 +70,7 @@ def ship(kind: str, training, evaluation: list, out_dir: Path, provisional: str 
     from travlib.cache import write_json
     from travlib.classify import calibration_table, evaluate, shipped_file, train_model, training_config
     from travlib.profiles import current_profile
-    from travlib.sim.robot_spec import DEFAULT_ROBOT
+    from travlib.robot_spec import DEFAULT_ROBOT
 
     config = training_config(kind)
     if balance is not None:

@@ -22,9 +22,11 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .errors import HeightmapError, require_positive
+from .robot_spec import ROBOTS
 
-#: Side of the robot-centred patch the classifiers see [m]; no map may be smaller.
-PATCH_SIDE_M = 1.2
+#: Side of the smallest robot-centred patch of a registered robot [m] (the Pioneer 3-AT's 1.2 m;
+#: :data:`travlib.robot_spec.SCALE_RULES`): no map may be smaller.
+PATCH_SIDE_M = min(float(r.scaled.patch_side_m) for r in ROBOTS.values())
 
 
 @dataclass(frozen=True, eq=False)
@@ -45,7 +47,7 @@ class Heightmap:
     ------
     HeightmapError
         If the array is not 2-D, the resolution is not positive, the map is
-        smaller than one patch (1.2 m) on a side, or every cell is unknown.
+        smaller than one patch (:data:`PATCH_SIDE_M`) on a side, or every cell is unknown.
 
     Examples
     --------

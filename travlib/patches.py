@@ -4,8 +4,10 @@ A patch is what the robot "sees" of the terrain around it, in its own frame.
 
 Patch frame
 -----------
-``patch[iv, iu]`` is a square of ``size_px x size_px`` pixels (default 60 x 60)
-covering ``side_m x side_m`` metres (default 1.2 m x 1.2 m) centred on the robot:
+``patch[iv, iu]`` is a square of ``size_px x size_px`` pixels covering ``side_m x side_m``
+metres centred on the robot; both are the robot's (:meth:`PatchConfig.for_robot`, by the rules of
+:data:`travlib.robot_spec.SCALE_RULES`) and default to the default robot's (60 px over 1.2 m for
+the Pioneer 3-AT):
 
 * ``u`` (columns, ``iu``) points *forward*, along the robot's heading: the robot
   faces the **right** of the patch;
@@ -20,7 +22,7 @@ covering ``side_m x side_m`` metres (default 1.2 m x 1.2 m) centred on the robot
 
 Patch pixel size versus map resolution
 --------------------------------------
-A patch pixel is always ``side_m / size_px`` = 0.02 m, whatever the resolution
+A patch pixel is always ``side_m / size_px`` (0.02 m for the P3-AT), whatever the resolution
 of the map: every pixel is sampled *bilinearly* from the map at its metric
 position. A classifier therefore always sees the same metric patch, and maps of
 0.019, 0.02, 0.03 or 0.0195 m/px (Table I of the paper) can be mixed. Maps much
@@ -47,6 +49,10 @@ import numpy as np
 
 from .errors import TravlibError, require_positive
 from .heightmap import Heightmap
+from .robot_spec import DEFAULT_ROBOT, ROBOTS
+
+#: The default robot's scale: where the patch's defaults come from.
+_DEFAULT = ROBOTS[DEFAULT_ROBOT].scaled
 
 __all__ = ["PatchConfig", "extract_patches", "patch_axes_m", "patch_points_m", "patch_valid"]
 
@@ -58,13 +64,19 @@ class PatchConfig:
     Attributes
     ----------
     size_px : int
-        Pixels on a side (the paper's CNN input is 60 x 60).
+        Pixels on a side (default: the default robot's; the paper's CNN input is 60 x 60).
     side_m : float
-        Side of the patch [m]; a pixel is ``side_m / size_px`` [m] (0.02 m).
+        Side of the patch [m] (default: the default robot's); a pixel is ``side_m / size_px`` [m].
     """
 
-    size_px: int = 60  # [px]
-    side_m: float = 1.2  # [m]
+    size_px: int = int(_DEFAULT.patch_px)  # [px]
+    side_m: float = float(_DEFAULT.patch_side_m)  # [m]
+
+    @classmethod
+    def for_robot(cls, robot) -> PatchConfig:
+        """The patch of ``robot`` (a :class:`~travlib.robot_spec.RobotSpec`): its scale's side and pixels."""
+        s = robot.scaled
+        return cls(size_px=int(s.patch_px), side_m=float(s.patch_side_m))
 
     def __post_init__(self) -> None:
         if int(self.size_px) != self.size_px or self.size_px < 2:
@@ -201,7 +213,7 @@ def extract_patches(heightmap: Heightmap, x_m, y_m, yaw_rad, config: PatchConfig
     x_m, y_m, yaw_rad : array_like
         Robot positions [m] and headings [rad, CCW from +x], broadcast to ``N`` poses.
     config : PatchConfig
-        Patch size (default 60 px = 1.2 m, 0.02 m/px).
+        Patch size (default: the default robot's, :class:`PatchConfig`).
     centre : bool
         Offset heights so the terrain under the robot is 0 (default, as in the paper).
     out : numpy.ndarray, optional

@@ -100,8 +100,8 @@ LABEL_COLOURS = {True: "#2ca02c", False: "#d62728", None: "#7f7f7f"}
 
 
 def _default_scale():
-    """The scale (:class:`travlib.sim.robot_spec.RobotScale`) of the robot a plot names none of."""
-    from .sim.robot_spec import DEFAULT_ROBOT, ROBOTS
+    """The scale (:class:`travlib.robot_spec.RobotScale`) of the robot a plot names none of."""
+    from .robot_spec import DEFAULT_ROBOT, ROBOTS
 
     return ROBOTS[DEFAULT_ROBOT].scaled
 

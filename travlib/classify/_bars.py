@@ -80,7 +80,7 @@ def bars_cases(hm, robot=None, both_directions: bool = True, longest_only: bool 
     """
     import pandas as pd
 
-    from ..sim.robot_spec import DEFAULT_ROBOT
+    from ..robot_spec import DEFAULT_ROBOT
     from ..sim.robots import get_robot
 
     spec = get_robot(robot if robot is not None else DEFAULT_ROBOT)

@@ -71,7 +71,7 @@ class Model:
             raise ModelError(f"unknown label kind {label_kind!r}; choose {' or '.join(LABEL_KINDS)}")
         self.label_kind = label_kind
         if robot is None:
-            from ..sim.robot_spec import DEFAULT_ROBOT
+            from ..robot_spec import DEFAULT_ROBOT
 
             robot = DEFAULT_ROBOT
         self.robot = robot
@@ -193,12 +193,12 @@ class Model:
 
     @property
     def robot_spec(self):
-        """The :class:`~travlib.sim.robot_spec.RobotSpec` of the robot the model was trained for: the spec
+        """The :class:`~travlib.robot_spec.RobotSpec` of the robot the model was trained for: the spec
         its training data was simulated with (from the split while training, then from the card's
         ``training`` entry: a robot file's robot needs no registry), else the registered robot of its
         name."""
         if self._robot_spec is None:
-            from ..sim.robot_spec import robot_of_card
+            from ..robot_spec import robot_of_card
             from ..sim.robots import get_robot
 
             self._robot_spec = robot_of_card(self.card) or get_robot(self.robot)

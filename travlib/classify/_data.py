@@ -295,10 +295,10 @@ def _natural_samples(datasets, held: list[str], val_by: str) -> PatchSet:
 
 
 def robot_spec_of(meta: dict):
-    """The :class:`~travlib.sim.robot_spec.RobotSpec` a dataset was simulated with: the one its config
+    """The :class:`~travlib.robot_spec.RobotSpec` a dataset was simulated with: the one its config
     records (``meta["config"]["run"]["robot"]``, the values of a robot file included), else the
     registered robot of its ``robot`` name."""
-    from ..sim.robot_spec import recorded_robot
+    from ..robot_spec import recorded_robot
     from ..sim.robots import get_robot
 
     return recorded_robot(meta.get("config")) or get_robot(meta.get("robot"))

@@ -121,11 +121,11 @@ class GeometryConfig:
 
     def for_robot(self, spec=None) -> GeometryConfig:
         """The same config with every ``None`` taken from ``spec`` (a
-        :class:`~travlib.sim.robot_spec.RobotSpec`; ``None``: the default robot)."""
+        :class:`~travlib.robot_spec.RobotSpec`; ``None``: the default robot)."""
         if None not in (self.length_m, self.width_m, self.ahead_m):
             return self
         if spec is None:
-            from ..sim.robot_spec import DEFAULT_ROBOT, ROBOTS
+            from ..robot_spec import DEFAULT_ROBOT, ROBOTS
 
             spec = ROBOTS[DEFAULT_ROBOT]
         def pick(given, derived):

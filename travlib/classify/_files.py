@@ -120,7 +120,7 @@ SHIPPED_FILES = {"cnn": "p3at_cnn.npz", "turn-cnn": "p3at_turn_cnn.npz"}
 def shipped_file(kind: str = "cnn", robot: str | None = None) -> str:
     """File name of the shipped model ``kind`` of ``robot`` (a registered name; default: the default
     robot)."""
-    from ..sim.robot_spec import DEFAULT_ROBOT
+    from ..robot_spec import DEFAULT_ROBOT
 
     if kind not in SHIPPED_FILES:
         raise ModelError(f"no shipped model of kind {kind!r}; shipped kinds: {', '.join(SHIPPED_FILES)}")
@@ -129,7 +129,7 @@ def shipped_file(kind: str = "cnn", robot: str | None = None) -> str:
 
 def shipped_robots() -> list[str]:
     """The registered robots this installation ships a traversability model for."""
-    from ..sim.robot_spec import ROBOTS
+    from ..robot_spec import ROBOTS
 
     return [r for r in ROBOTS if shipped_model_path("cnn", r).is_file()]
 
@@ -148,7 +148,7 @@ def shipped_model(kind: str = "cnn", robot: str | None = None) -> Model:
     Its card says how it was trained (``model.card["provisional"]`` is ``True`` for a stand-in
     trained on small data). Raises :class:`ModelError` if none is shipped.
     """
-    from ..sim.robot_spec import DEFAULT_ROBOT
+    from ..robot_spec import DEFAULT_ROBOT
 
     robot = robot or DEFAULT_ROBOT
     path = shipped_model_path(kind, robot)

@@ -1,7 +1,7 @@
 """A robot's model on another robot's data: the transfer table of chapter 9 ("Another robot").
 
 A model reads the patch of its own robot (:attr:`RobotScale.patch_side_m
-<travlib.sim.robot_spec.RobotScale>`: 1.2 m for the P3-AT, 2.34 m for the Husky), so another robot's
+<travlib.robot_spec.RobotScale>`: 1.2 m for the P3-AT, 2.34 m for the Husky), so another robot's
 dataset cannot be fed to it as stored. :func:`transfer_predictions` cuts the model's own patch
 from the dataset's terrains at each sample's pose (:func:`travlib.patches.extract_patches`, the
 patches of :mod:`travlib.sim.dataset`), so the model sees the same terrain the other robot drove,

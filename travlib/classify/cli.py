@@ -62,7 +62,7 @@ def _cmd_train(args: argparse.Namespace) -> int:
         cfg = replace(cfg, split=SplitConfig(**{**split.__dict__, **split_changes}))
     datasets = list(args.data)
     if args.robot is not None:   # every dataset must be this robot's
-        from ..sim.robot_spec import require_same_robot
+        from ..robot_spec import require_same_robot
         from ..sim.run_config import robot_from_arg
         from ._data import resolve_dataset, robot_spec_of
 

@@ -81,7 +81,7 @@ def _cmd_map(args: argparse.Namespace) -> int:
     hm = heightmap_from_args(args.heightmap, args)
     want = shipped_for = None
     if args.robot is not None:   # the models must be this robot's (default: its shipped ones)
-        from ..sim.robot_spec import ROBOTS, require_same_robot
+        from ..robot_spec import ROBOTS, require_same_robot
         from ..sim.run_config import robot_from_arg
 
         want, _ = robot_from_arg(args.robot)

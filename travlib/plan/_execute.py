@@ -23,7 +23,7 @@ TRAJECTORY_COLUMNS = ("t_s", "x_m", "y_m", "z_m", "roll_rad", "pitch_rad", "yaw_
 def nominal_duration_s(poses: np.ndarray, config: CheckConfig, turn_time_s: float, robot=None) -> float:
     """Time [s] a path takes at ``follow.speed_mps`` (``robot``'s where the config leaves it to the robot,
     default: the default robot) with one turn window per rotation."""
-    from ..sim.robot_spec import DEFAULT_ROBOT, ROBOTS
+    from ..robot_spec import DEFAULT_ROBOT, ROBOTS
 
     poses = np.asarray(poses)
     steps = np.hypot(*np.diff(poses[:, :2], axis=0).T)

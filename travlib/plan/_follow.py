@@ -160,7 +160,7 @@ class PathFollower:
             raise TravlibError("a path to follow needs (M, 3) poses")
         if None in (config.speed_mps, config.turn_speed_mps, config.lookahead_m, config.goal_tolerance_m,
                     config.max_offtrack_m):
-            from ..sim.robot_spec import DEFAULT_ROBOT, ROBOTS
+            from ..robot_spec import DEFAULT_ROBOT, ROBOTS
 
             config = config.for_robot(ROBOTS[DEFAULT_ROBOT])
         self.config = config

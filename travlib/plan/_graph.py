@@ -91,7 +91,7 @@ class GraphConfig:
     ----------
     spacing_m : float or None
         Distance between neighbouring grid positions [m]; ``None``: the map's robot's
-        ``plan_spacing_m`` (:data:`travlib.sim.robot_spec.SCALE_RULES`: 1.5 times the label's ``d``,
+        ``plan_spacing_m`` (:data:`travlib.robot_spec.SCALE_RULES`: 1.5 times the label's ``d``,
         the paper's 18 cm for the P3-AT), or the default robot's for a map that names none.
     """
 
@@ -105,7 +105,7 @@ class GraphConfig:
         """The spacing [m] for ``tmap``: ``spacing_m``, else its robot's (module docstring)."""
         if self.spacing_m is not None:
             return float(self.spacing_m)
-        from ..sim.robot_spec import map_robot_spec
+        from ..robot_spec import map_robot_spec
 
         return float(map_robot_spec(tmap).scaled.plan_spacing_m)
 

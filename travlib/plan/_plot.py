@@ -254,7 +254,7 @@ def plot_graph_window(graph, tmap, centre_m, half_m: float = 1.0, ax=None, heigh
         (x, y), (ex, ey) = start[k], end[k]
         yaw = np.arctan2(STEP_Y[edge_heading], STEP_X[edge_heading])
         if patch_side_m is None:
-            from ..sim.robot_spec import map_robot_spec
+            from ..robot_spec import map_robot_spec
 
             patch_side_m = map_robot_spec(tmap).scaled.patch_side_m
         c, s, h = np.cos(yaw), np.sin(yaw), patch_side_m / 2

@@ -64,7 +64,7 @@ def size_probes(robots=None, models: dict | None = None, orientations: int = 32,
     """
     from ..mapping import dense_map
     from ..mapping._dense import resolve_model
-    from ..sim.robot_spec import ROBOTS
+    from ..robot_spec import ROBOTS
     from ._graph import PlanningGraph
     from ._plan import most_probable_path
 

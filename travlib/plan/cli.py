@@ -56,7 +56,7 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     t0 = time.perf_counter()
     tmap = load_planning_map(args.map)
     if args.robot is not None:   # the map must be this robot's
-        from ..sim.robot_spec import map_robot, require_same_robot
+        from ..robot_spec import map_robot, require_same_robot
         from ..sim.run_config import robot_from_arg
 
         want, _ = robot_from_arg(args.robot)

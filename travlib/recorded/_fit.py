@@ -32,11 +32,12 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 
 from ..errors import TravlibError
+from ..robot_spec import TYRE_CANDIDATES
 from ._paper import PAPER_ROBOT
 
 #: Wheel collision shapes the ``wheel`` parameter tries: (radius, width) of the cylinder, or the
-#: sphere ring of the current tyre.
-WHEELS = {"gazebo": (0.085, 0.05), "datasheet": (0.1075, 0.095), "sphere_ring": None}
+#: sphere ring of the current tyre (the sourced tyres live beside the robots' specs).
+WHEELS = dict(TYRE_CANDIDATES)
 #: Contact models the ``contact`` parameter tries: (stiffness N/m, damping N s/m) or rigid.
 CONTACTS = {"rigid": (None, None), "soft": (1.0e5, 300.0), "softer": (3.0e4, 150.0)}
 

@@ -5,7 +5,7 @@ Each case is a 6 m x 3 m strip at 2 cm/px, flat but for one obstacle across it a
 robot starts at ``x = 1 m`` heading ``+x`` (or at an angle) and drives for :data:`DURATION_S`
 (40 s: at 0.15 m/s the 20 s of a dataset run would not reach the top of the gentler ramps, so
 they would all read "stalled"). A robot whose edge margin (its patch, :class:`RobotScale
-<travlib.sim.robot_spec.RobotScale>`) is wider than 0.85 m gets a strip wider and longer by twice
+<travlib.robot_spec.RobotScale>`) is wider than 0.85 m gets a strip wider and longer by twice
 the difference, everything shifted by it (:func:`strip_shift_m`), so that it starts 2 m before the
 obstacle with its patch on the map, as the P3-AT does. The outcome is one of
 

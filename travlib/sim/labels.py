@@ -7,7 +7,7 @@ Traversability (straight runs)
         progress(t) = (p(t + T) - p(t)) . (cos yaw(t), sin yaw(t)) > d
 
     with ``T = horizon_s`` and ``d = threshold_m`` from the robot
-    (:data:`travlib.sim.robot_spec.SCALE_RULES`: ``T`` the time to drive 0.3 of its length,
+    (:data:`travlib.robot_spec.SCALE_RULES`: ``T`` the time to drive 0.3 of its length,
     ``d`` 0.8 of what it covers in ``T``; for the P3-AT the paper's 1 s and 0.12 m: at 0.15 m/s
     a free robot covers 0.15 m in 1 s). Moving backwards or
     sideways is not progress. The last ``T`` of a run has no pose at ``t + T``:
@@ -48,7 +48,7 @@ import numpy as np
 import pandas as pd
 
 from ..errors import TravlibError, require_positive
-from .robot_spec import DEFAULT_ROBOT, ROBOTS, RobotSpec
+from ..robot_spec import DEFAULT_ROBOT, ROBOTS, RobotSpec
 from .run_config import RunConfig, RunResult, turn_window_s
 
 __all__ = ["LabelConfig", "forward_progress_m", "is_turnable", "stop_sites", "traversability_labels",
@@ -78,7 +78,7 @@ class LabelConfig:
 
     @classmethod
     def for_robot(cls, robot: RobotSpec, **given) -> LabelConfig:
-        """The label of ``robot`` (its :attr:`~travlib.sim.robot_spec.RobotSpec.scaled` ``horizon_s``,
+        """The label of ``robot`` (its :attr:`~travlib.robot_spec.RobotSpec.scaled` ``horizon_s``,
         ``threshold_m`` and ``stop_site_radius_m``), with the ``given`` values instead where set."""
         s = robot.scaled
         values = dict(horizon_s=s.horizon_s, threshold_m=s.threshold_m,

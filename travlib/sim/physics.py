@@ -10,7 +10,7 @@ from dataclasses import dataclass
 
 from ..config import from_plain_dict, to_dict
 from ..errors import TravlibError, require_positive
-from .robot_spec import WHEEL_SHAPES
+from ..robot_spec import WHEEL_SHAPES
 
 __all__ = ["PhysicsConfig"]
 

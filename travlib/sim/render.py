@@ -6,8 +6,8 @@ import numpy as np
 import pybullet
 from pybullet_utils.bullet_client import BulletClient
 
+from ..robot_spec import DEFAULT_ROBOT
 from ._quiet import quiet_c_output
-from .robot_spec import DEFAULT_ROBOT
 from .robots import get_robot
 from .urdf import urdf_path
 

@@ -33,6 +33,7 @@ import numpy as np
 
 from ..cache import atomic_path
 from ..heightmap import Heightmap
+from ..robot_spec import DEFAULT_ROBOT, ROBOTS
 
 __all__ = ["COLORS", "log_batch", "quaternion_xyzw", "terrain_mesh"]
 
@@ -40,8 +41,9 @@ __all__ = ["COLORS", "log_batch", "quaternion_xyzw", "terrain_mesh"]
 COLORS = {"positive": (40, 180, 60, 255), "negative": (220, 40, 40, 255), "unlabelled": (150, 150, 150, 255),
           "reference": (40, 110, 230, 255), "reference_robot": (235, 140, 30, 255)}
 
-#: Robot footprint (length, width, height) [m] used when the robot is unknown (the P3-AT).
-DEFAULT_ROBOT_SIZE_M = (0.50, 0.49, 0.29)
+#: Robot box (length, width, height) [m] drawn when the robot is not given: the default robot's.
+DEFAULT_ROBOT_SIZE_M = (ROBOTS[DEFAULT_ROBOT].length_m, ROBOTS[DEFAULT_ROBOT].width_m,
+                        ROBOTS[DEFAULT_ROBOT].height_m)
 
 
 def quaternion_xyzw(roll_rad, pitch_rad, yaw_rad) -> np.ndarray:

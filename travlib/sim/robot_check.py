@@ -43,7 +43,7 @@ _FLAT_RES_M = 0.02
 
 
 def check_robot(spec, physics: dict | None = None, config=None) -> dict:
-    """Drive ``spec`` (a :class:`~travlib.sim.robot_spec.RobotSpec`) on flat ground (module docstring).
+    """Drive ``spec`` (a :class:`~travlib.robot_spec.RobotSpec`) on flat ground (module docstring).
 
     ``physics``: a robot file's ``[physics]`` options; ``config``: the :class:`~travlib.sim.RunConfig` to
     start from (default: the production one). Returns ``{"settled_height_m", "base_height_m",

@@ -1,4 +1,4 @@
-"""Robot files: a serialised :class:`~travlib.sim.robot_spec.RobotSpec` in TOML or YAML
+"""Robot files: a serialised :class:`~travlib.robot_spec.RobotSpec` in TOML or YAML
 (:func:`load_robot_file`, :func:`save_robot_file`, :func:`robot_file_text`).
 
 Robot file format (TOML shown; YAML has the same keys)::
@@ -23,7 +23,7 @@ import hashlib
 from pathlib import Path
 
 from ..errors import TravlibError
-from .robot_spec import ROBOTS, RobotSpec
+from ..robot_spec import ROBOTS, RobotSpec
 
 __all__ = ["ROBOT_FILE_SUFFIXES", "is_robot_file", "load_robot_file", "robot_file_text", "save_robot_file"]
 

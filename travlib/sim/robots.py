@@ -10,7 +10,7 @@ travlib writes from the spec's dimensions (:mod:`travlib.sim.urdf`: a four-wheel
 skid-steer with a box chassis), so that fitting a wheel's size or the chassis' height
 is a change of numbers, not of files.
 
-Modules: :mod:`travlib.sim.robot_spec` (the spec and the registry), :mod:`travlib.sim.robot_files`
+Modules: :mod:`travlib.robot_spec` (the spec and the registry), :mod:`travlib.sim.robot_files`
 (the file format, documented there); this module resolves a name, a file, a dict or a spec
 (:func:`get_robot`) and re-exports both.
 """
@@ -18,6 +18,7 @@ Modules: :mod:`travlib.sim.robot_spec` (the spec and the registry), :mod:`travli
 from __future__ import annotations
 
 from ..errors import TravlibError
+from ..robot_spec import P3AT, ROBOTS, WHEEL_SHAPES, RobotSpec
 from .robot_files import (
     ROBOT_FILE_SUFFIXES,
     is_robot_file,
@@ -25,7 +26,6 @@ from .robot_files import (
     robot_file_text,
     save_robot_file,
 )
-from .robot_spec import P3AT, ROBOTS, WHEEL_SHAPES, RobotSpec
 
 __all__ = ["P3AT", "ROBOTS", "ROBOT_FILE_SUFFIXES", "WHEEL_SHAPES", "RobotSpec", "get_robot", "is_robot_file",
            "load_robot_file", "robot_file_text", "save_robot_file"]

@@ -17,8 +17,8 @@ import pandas as pd
 from ..config import from_plain_dict, to_dict
 from ..errors import TravlibError, require_positive
 from ..heightmap import PATCH_SIDE_M
+from ..robot_spec import DEFAULT_ROBOT
 from .physics import PhysicsConfig
-from .robot_spec import DEFAULT_ROBOT
 from .robots import RobotSpec, get_robot, is_robot_file, load_robot_file
 
 __all__ = ["END_REASONS", "EXCLUDED_REASONS", "FAILURE_REASONS", "MIN_EDGE_MARGIN_M", "MODES", "POSE_COLUMNS",
@@ -253,7 +253,7 @@ class RunResult:
 
 
 def _robot_values(scale) -> dict:
-    """The :class:`RunConfig` fields a robot sets (from its :class:`~travlib.sim.robot_spec.RobotScale`)."""
+    """The :class:`RunConfig` fields a robot sets (from its :class:`~travlib.robot_spec.RobotScale`)."""
     return {"speed_mps": scale.drive_speed_mps, "edge_margin_m": scale.edge_margin_m,
             "start_max_spread_m": scale.start_max_spread_m}
 

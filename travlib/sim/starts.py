@@ -17,7 +17,7 @@ import numpy as np
 
 from ..errors import TravlibError
 from ..heightmap import Heightmap
-from .robot_spec import RobotSpec
+from ..robot_spec import RobotSpec
 from .run_config import RunConfig, StartPose
 
 __all__ = ["Region", "backed_start_pose", "footprint_fit", "footprint_lattice", "footprint_points",

@@ -35,7 +35,7 @@ from collections.abc import Iterator
 from pathlib import Path
 
 from ..errors import TravlibError
-from .robot_spec import WHEEL_SHAPES, RobotSpec
+from ..robot_spec import WHEEL_SHAPES, RobotSpec
 
 _WHEELS = (("front_left", +1, +1), ("front_right", +1, -1), ("rear_left", -1, +1), ("rear_right", -1, -1))
 # A differential drive: two wheels on the front axle (x = +wheelbase / 2); the caster at the rear.

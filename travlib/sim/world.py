@@ -31,10 +31,10 @@ import pybullet
 from pybullet_utils.bullet_client import BulletClient
 
 from ..errors import TravlibError
+from ..robot_spec import RobotSpec
 from ._quiet import quiet_c_output
 from .ground import UNKNOWN_DEPTH_M, Terrain, TerrainGrid, ground_texture_m, terrain_grid, unknown_fill_height
 from .physics import PhysicsConfig
-from .robot_spec import RobotSpec
 from .urdf import CASTER_LINK, urdf_path
 
 __all__ = ["GRAVITY_MPS2", "GROUND_FRICTION", "UNKNOWN_DEPTH_M", "PhysicsConfig", "RobotHandle", "Simulator",

@@ -16,8 +16,8 @@ import numpy as np
 from ...errors import TravlibError, require_positive
 from ...heightmap import Heightmap
 from ...patches import PatchConfig
+from ...robot_spec import DEFAULT_ROBOT
 from ..labels import LabelConfig
-from ..robot_spec import DEFAULT_ROBOT
 from ..robots import RobotSpec, get_robot
 from ..run_config import MODES as RUN_MODES
 from ..run_config import RunConfig
@@ -109,8 +109,8 @@ class DatasetSpec:
         the name.
     run, labels, patch : RunConfig, LabelConfig, PatchConfig, optional
         Simulation, labelling and patch settings; ``None`` (default): the robot's
-        (:meth:`LabelConfig.for_robot`, :meth:`RobotSpec.patch_config`, scaled to its size by
-        :data:`travlib.sim.robot_spec.SCALE_RULES`). Given ones made for another robot (``run.robot``)
+        (:meth:`LabelConfig.for_robot`, :meth:`PatchConfig.for_robot`, scaled to its size by
+        :data:`travlib.robot_spec.SCALE_RULES`). Given ones made for another robot (``run.robot``)
         are moved to this one: their values that were that robot's own become this robot's
         (:meth:`RunConfig.with_robot`, :meth:`LabelConfig.with_robot`).
     n_terrains : int, optional
@@ -175,13 +175,13 @@ class DatasetSpec:
         run = RunConfig(robot=robot) if self.run is None else self.run
         old = run.robot_spec
         labels = LabelConfig.for_robot(robot) if self.labels is None else self.labels
-        patch = robot.patch_config() if self.patch is None else self.patch
+        patch = PatchConfig.for_robot(robot) if self.patch is None else self.patch
         if run.robot is not robot:
             run = run.with_robot(robot)
             if self.labels is not None:
                 labels = labels.with_robot(old, robot)
-            if self.patch is not None and patch == old.patch_config():
-                patch = robot.patch_config()
+            if self.patch is not None and patch == PatchConfig.for_robot(old):
+                patch = PatchConfig.for_robot(robot)
         object.__setattr__(self, "run", run)
         object.__setattr__(self, "labels", labels)
         object.__setattr__(self, "patch", patch)

@@ -6,7 +6,13 @@ Robot frame: ``x`` forward, ``y`` to the left, ``z`` up; the base link's origin
 (which is also its centre of mass) is the chassis centre, midway between the axles.
 A robot with yaw 0 in the world faces the world's ``+x`` (see :mod:`travlib.heightmap`
 for the world frame). Robot files are :mod:`travlib.sim.robot_files`; names and files are
-resolved by :func:`travlib.sim.robots.get_robot`.
+resolved by :func:`travlib.sim.robots.get_robot`; a robot's patch is
+:meth:`travlib.patches.PatchConfig.for_robot`.
+
+This module is part of the ground (it imports only :mod:`travlib.config` and
+:mod:`travlib.errors`), so that every default that belongs to a robot (the patch, the smallest
+map, a drawn robot's size) is the default robot's, read from here; ``travlib.robot_spec``
+names the same objects.
 """
 
 from __future__ import annotations
@@ -14,12 +20,12 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field, fields, replace
 
-from ..config import OMIT_IF_NONE, from_plain_dict, to_dict
-from ..errors import TravlibError
+from .config import OMIT_IF_NONE, from_plain_dict, to_dict
+from .errors import TravlibError
 
 __all__ = ["DEFAULT_ROBOT", "DESCRIPTIVE_FIELDS", "DRIVES", "HUSKY", "P3AT", "ROBOTS", "SCALE_RULES",
-           "WHEEL_SHAPES", "RobotScale", "RobotSpec", "map_robot", "map_robot_spec", "recorded_robot",
-           "require_same_robot", "robot_of_card"]
+           "TYRE_CANDIDATES", "WHEEL_SHAPES", "RobotScale", "RobotSpec", "map_robot", "map_robot_spec",
+           "recorded_robot", "require_same_robot", "robot_of_card"]
 
 #: Fields that name or describe a robot rather than make it behave: :meth:`RobotSpec.differences` leaves
 #: them out (its own URDF is compared by ``urdf_sha256``, not by where the file lies).
@@ -289,13 +295,6 @@ class RobotSpec:
         rest by :data:`SCALE_RULES`."""
         return _scaled(self)
 
-    def patch_config(self):
-        """The robot's patch (:class:`travlib.patches.PatchConfig`)."""
-        from ..patches import PatchConfig
-
-        s = self.scaled
-        return PatchConfig(size_px=int(s.patch_px), side_m=float(s.patch_side_m))
-
     def with_scale(self, **values) -> RobotSpec:
         """A copy whose ``scale`` sets ``values`` (others kept)."""
         given = self.scale.given() if self.scale is not None else {}
@@ -445,6 +444,12 @@ P3AT = RobotSpec(
             "a 3 cm "
             "step and turning in place (chapter 4)",
 )
+
+#: Tyres ``travlib fit-robot``'s ``wheel`` parameter tries (radius, width) [m]: the P3-AT's two
+#: sourced tyres, the authors' Gazebo collision tyre and the datasheet's, and (``None``) the sphere
+#: ring of the robot's own tyre.
+TYRE_CANDIDATES = {"gazebo": (P3AT.wheel_radius_m, P3AT.wheel_width_m), "datasheet": (0.1075, 0.095),
+                   "sphere_ring": None}
 
 #: A Clearpath Husky A200: a four-wheel skid-steer twice the P3-AT's length and nearly five times its
 #: mass, on pneumatic tyres of twice the radius with more than twice the ground clearance.

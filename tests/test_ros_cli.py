@@ -45,6 +45,16 @@ def test_map_plan_and_export_a_users_bag(bag, tmp_path, capsys):
                           tmp_path / "p.json", "--json")
     assert code == 0, err
     assert json.loads(out)["complete"] is True
+    local = json.loads((tmp_path / "p.json").read_text())
+    ox, oy = CENTRE[0] - 180 * 0.02 / 2, CENTRE[1] - 150 * 0.02 / 2
+    code, out, err = _run(capsys, "plan", m, "--start", f"{0.8 + ox},{1.0 + oy},0",
+                          "--goal", f"{2.6 + ox},{1.0 + oy}", "--ros-frame", "--out", tmp_path / "q.json")
+    assert code == 0, err
+    odom = json.loads((tmp_path / "q.json").read_text())
+    assert odom["frame"]["frame_id"] == "odom" and local["frame"]["frame_id"] is None
+    for a, b in zip(local["paths"], odom["paths"], strict=True):   # the same plan, shifted by the origin
+        assert a["probability"] == b["probability"]
+        assert np.allclose(np.asarray(b["poses"]) - np.asarray(a["poses"]), [ox, oy, 0], atol=1e-5)
     code, out, err = _run(capsys, "export", m, "--to", "nav2", "--out", tmp_path / "nav2", "--json")
     assert code == 0, err
     info = json.loads(out)

@@ -16,7 +16,9 @@ stopped at its label budget (2**25 labels). ``--reach`` draws the
 reachability map from the start, ``--png`` the paths on the map. ``--json`` prints
 one line: ``paths, lengths_m, probabilities, nodes, seconds, out`` (``nodes``: the graph's,
 driving and at-rest states counted apart). ``--robot`` refuses a map made with a model of another
-robot (one line, exit 2).
+robot (one line, exit 2). ``--ros-frame`` reads the start and goal in the ROS frame of a map made
+from a bag (its heightmap's ``frame_id`` and ``origin_m``, :mod:`travlib.ros`) and writes the poses
+in it; the file says which frame its coordinates are in (``"frame"``).
 """
 
 from __future__ import annotations
@@ -55,6 +57,13 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     goal = _floats(args.goal, 2, "--goal X,Y")
     t0 = time.perf_counter()
     tmap = load_planning_map(args.map)
+    where = tmap.meta.get("heightmap", {}) or {}
+    ox, oy = (0.0, 0.0)
+    if args.ros_frame:
+        if where.get("origin_m") is None:
+            raise TravlibError(f"{args.map} was not made from a bag: it has no ROS frame; drop --ros-frame")
+        ox, oy = (float(v) for v in where["origin_m"])
+        start, goal = (start[0] - ox, start[1] - oy, start[2]), (goal[0] - ox, goal[1] - oy)
     if args.robot is not None:   # the map must be this robot's
         from ..robot_spec import map_robot, require_same_robot
         from ..sim.run_config import robot_from_arg
@@ -86,8 +95,17 @@ def _cmd_plan(args: argparse.Namespace) -> int:
         plot_reachability(graph, reach, ax=ax, start=start)
         _save_figure(fig, args.reach)
         plt.close(fig)
+    doc = result.to_dict()
+    if args.ros_frame:   # back into the bag's frame
+        doc["start"][:2] = [round(doc["start"][0] + ox, 6), round(doc["start"][1] + oy, 6)]
+        doc["goal"] = [round(doc["goal"][0] + ox, 6), round(doc["goal"][1] + oy, 6)]
+        for path in doc["paths"]:
+            path["poses"] = [[round(x + ox, 6), round(y + oy, 6), yaw] for x, y, yaw in path["poses"]]
+    doc["frame"] = ({"frame_id": where.get("frame_id"), "origin_m": [ox, oy]} if args.ros_frame else
+                    {"frame_id": None, "origin_m": [0.0, 0.0],
+                     "note": "the map's own frame (its heightmap's lower-left corner at 0, 0)"})
     with atomic_write(args.out, "w") as fh:       # compact: a front may hold thousands of poses
-        json.dump(result.to_dict(), fh, separators=(",", ":"))
+        json.dump(doc, fh, separators=(",", ":"))
     summary = {"paths": len(result.paths), "lengths_m": [p.to_dict()["length_m"] for p in result.paths],
                "probabilities": [p.probability for p in result.paths], "complete": result.complete,
                "nodes": graph.n_existing, "seconds": round(seconds, 3), "out": str(args.out)}
@@ -122,5 +140,8 @@ def register(subparsers) -> None:
     p.add_argument("--png", metavar="FILE", default=None, help="draw the paths on the map")
     p.add_argument("--robot", metavar="NAME|FILE", default=None,
                    help="refuse a map made for another robot (a registered name or a robot file)")
+    p.add_argument("--ros-frame", action="store_true",
+                   help="start, goal and poses in the ROS frame of a map made from a bag (its frame_id, "
+                        "shifted by its origin)")
     p.add_argument("--json", action="store_true", help="print one line of JSON")
     p.set_defaults(func=_cmd_plan)

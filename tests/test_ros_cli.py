@@ -93,3 +93,14 @@ def test_corrupt_bag_and_bad_exports_exit_2(tmp_path, capsys):
                  ["info", "quarry", "--topic", TOPIC]):
         code, out, err = _run(capsys, *argv)
         assert code == 2 and err.count("\n") == 1 and err.startswith("travlib: error: "), (argv, err)
+
+
+def test_negative_coordinates_need_no_equals_sign(bag, tmp_path, capsys):
+    m = tmp_path / "m.npz"
+    assert _run(capsys, "map", bag, "--orientations", "8", "--out", m, "--json")[0] == 0
+    code, out, err = _run(capsys, "export", m, "--to", "nav2", "--origin", "-15.2,-0.5",
+                          "--out", tmp_path / "n")
+    assert code == 0, err
+    meta = yaml.safe_load((tmp_path / "n" / "traversability_min.yaml").read_text())
+    assert meta["origin"][:2] == pytest.approx([-15.2, -0.5])
+

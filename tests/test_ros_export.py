@@ -207,3 +207,22 @@ def test_origin_and_frame_given(tmap, tmp_path):
     info = export_map(tmap, "nav2", tmp_path / "o", frame_id="map", origin_m=(1.0, 2.0))
     meta = yaml.safe_load((tmp_path / "o" / "traversability_min.yaml").read_text())
     assert meta["origin"] == [1.0, 2.0, 0.0] and info["frame_id"] == "map"
+
+
+@pytest.mark.filterwarnings("ignore::PendingDeprecationWarning")
+def test_geotiff_keeps_a_georeferenced_heightmaps_place_and_crs(tmp_path):
+    import rasterio
+    from rasterio.transform import from_origin
+
+    dem = tmp_path / "dem.tif"
+    with rasterio.open(dem, "w", driver="GTiff", height=40, width=40, count=1, dtype="float32",
+                       crs="EPSG:32632", transform=from_origin(500000.0, 5100004.0, 0.1, 0.1)) as ds:
+        ds.write(np.zeros((40, 40), np.float32), 1)
+    tm = TraversabilityMap(prob=np.full((4, 20, 20), 0.5, np.float32), yaw_rad=np.arange(4) * np.pi / 2,
+                           x_m=np.arange(20) * 0.2 + 0.1, y_m=np.arange(20) * 0.2 + 0.1,
+                           turn_prob=np.full((20, 20), 0.5, np.float32),
+                           meta={"heightmap": {"source": str(dem)}, "stride_m": 0.2})
+    export_map(tm, "geotiff", tmp_path / "out.tif")
+    with rasterio.open(tmp_path / "out.tif") as out, rasterio.open(dem) as src:
+        assert out.crs == src.crs and tuple(out.bounds) == pytest.approx(tuple(src.bounds))
+

@@ -203,9 +203,25 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _join_negative_values(argv: list[str]) -> list[str]:
+    """``--origin -15.2,-15.2`` as ``--origin=-15.2,-15.2``: argparse takes a value that starts with
+    ``-`` and is not a plain number (a comma list of coordinates) for an option; no option of travlib
+    starts with ``-`` and a digit, so such a token after a long option is its value."""
+    import re
+
+    out: list[str] = []
+    for token in argv:
+        if (out and out[-1].startswith("--") and "=" not in out[-1] and re.match(r"^-\.?\d", token)
+                and "," in token):
+            out[-1] = f"{out[-1]}={token}"
+        else:
+            out.append(token)
+    return out
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
-    args = parser.parse_args(argv)
+    args = parser.parse_args(_join_negative_values(sys.argv[1:] if argv is None else list(argv)))
     if not hasattr(args, "func"):
         parser.print_help()
         return 2

@@ -268,7 +268,14 @@ def export_map(tmap, to: str, out, *, headings_deg: Sequence[float] | None = Non
             raise ExportError(f"--to geotiff needs --out FILE.tif, got {out}")
         left = frame.origin_m[0] - (float(tmap.x_m[0]) - tmap.stride_m / 2)
         bottom = frame.origin_m[1] - (float(tmap.y_m[0]) - tmap.stride_m / 2)
-        files = [save_map_geotiff(tmap, out, left, bottom, headings=every, error=ExportError)]
+        crs = None
+        if origin_m is None:   # placed by its GeoTIFF heightmap: keep that file's coordinate system too
+            from ..io import source_georeference
+
+            source = (tmap.meta.get("heightmap", {}) or {}).get("source")
+            geo = source_georeference(source) if source else None
+            crs = geo[2] if geo is not None else None
+        files = [save_map_geotiff(tmap, out, left, bottom, crs=crs, headings=every, error=ExportError)]
     return {"to": to, "out": str(out), "files": [str(f) for f in files], "frame_id": frame.frame_id,
             "origin_m": [round(v, 6) for v in frame.origin_m], "resolution_m": frame.resolution_m,
             "cells": [int(v) for v in frame.shape],

@@ -21,3 +21,6 @@ parts:
   - caption: Robots
     chapters:
       - file: book/09_another_robot
+  - caption: Interfaces
+    chapters:
+      - file: book/10_ros

@@ -25,7 +25,6 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import platform
 import statistics
 import subprocess
 import sys
@@ -34,18 +33,9 @@ import time
 from pathlib import Path
 
 import numpy as np
+from dense_maps import _cpu_name  # the same machine description as the mapping benchmark
 
 TARGET_S = 10.0
-
-
-def _cpu_name() -> str:
-    try:
-        for line in open("/proc/cpuinfo"):
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:  # pragma: no cover
-        pass
-    return platform.processor() or "unknown"
 
 
 def main(argv=None) -> int:

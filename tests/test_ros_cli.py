@@ -41,6 +41,7 @@ def test_map_plan_and_export_a_users_bag(bag, tmp_path, capsys):
     assert 0 < info["known_fraction"] < 1
     code, out, err = _run(capsys, "info", bag, "--json")
     assert code == 0 and json.loads(out)["shape_px"] == [150, 180]
+    assert json.loads(out)["frame_id"] == "odom" and json.loads(out)["topic"] == TOPIC
     code, out, err = _run(capsys, "plan", m, "--start", "0.8,1.0,0", "--goal", "2.6,1.0", "--out",
                           tmp_path / "p.json", "--json")
     assert code == 0, err

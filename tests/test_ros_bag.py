@@ -37,6 +37,8 @@ def test_heights_round_trip_to_float32(tmp_path, heights, name):
     assert hm.meta["stamp_ns"] == frame.stamp_ns and hm.meta["message_index"] == 2
     first = read_heightmap(str(path), topic=TOPIC, at_time_s=0.3)   # nearest to 0.3 s after the start
     assert np.array_equal(first.heights_m, heights, equal_nan=True)
+    second = read_heightmap(str(path), at_time_s=(frame.stamp_ns + 1.2e9) / 1e9)   # an absolute ROS time
+    assert np.array_equal(second.heights_m, heights + 1, equal_nan=True)
     var = read_heightmap(str(path), layer="variance")
     assert np.nanmax(var.heights_m) == 0
 

@@ -26,7 +26,8 @@ def add_heightmap_source_args(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--layer", metavar="LAYER", default=None,
                         help="the grid map layer holding heights (default: elevation)")
     parser.add_argument("--at-time", type=float, metavar="S", default=None,
-                        help="the bag's message nearest S seconds after its start (default: the last)")
+                        help="the bag's message nearest S seconds after its start, or to the ROS time S "
+                             "[s since the epoch] (default: the last message)")
 
 
 def _bag_args(args: argparse.Namespace) -> dict:

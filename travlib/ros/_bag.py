@@ -102,8 +102,9 @@ def read_gridmap_layer(path: str | Path, topic: str | None = None, layer: str = 
     layer : str
         The layer to read (default ``elevation``, as elevation_mapping names it).
     at_time_s : float, optional
-        Seconds from the bag's first message: the message recorded nearest to that time;
-        ``None``: the last message (the most complete map of a mapping run).
+        Seconds from the bag's first message (or, if at least the bag's start, an absolute ROS time
+        in seconds since the epoch): the message recorded nearest to that time; ``None``: the last
+        message (the most complete map of a mapping run).
     """
     path = Path(str(path))
     try:
@@ -131,7 +132,8 @@ def read_gridmap_layer(path: str | Path, topic: str | None = None, layer: str = 
             if at_time_s is None:
                 index = len(stamps) - 1
             else:
-                want = reader.start_time + int(round(float(at_time_s) * 1e9))
+                t_ns = int(round(float(at_time_s) * 1e9))
+                want = t_ns if t_ns >= reader.start_time else reader.start_time + t_ns
                 index = int(np.argmin(np.abs(np.asarray(stamps, np.int64) - want)))
             raw = next(r for i, (_, _, r) in enumerate(reader.messages(connections=chosen)) if i == index)
             msg = reader.deserialize(raw, GRID_MAP)

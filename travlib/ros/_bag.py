@@ -126,16 +126,17 @@ def read_gridmap_layer(path: str | Path, topic: str | None = None, layer: str = 
             if kinds[topic] != GRID_MAP:
                 raise HeightmapError(f"{path}: topic {topic} holds {kinds[topic]}, not {GRID_MAP}")
             chosen = [c for c in conns if c.topic == topic]
-            stamps = [t for _, t, _ in reader.messages(connections=chosen)]
-            if not stamps:
-                raise HeightmapError(f"{path}: topic {topic} has no messages")
-            if at_time_s is None:
-                index = len(stamps) - 1
-            else:
+            want = None
+            if at_time_s is not None:
                 t_ns = int(round(float(at_time_s) * 1e9))
                 want = t_ns if t_ns >= reader.start_time else reader.start_time + t_ns
-                index = int(np.argmin(np.abs(np.asarray(stamps, np.int64) - want)))
-            raw = next(r for i, (_, _, r) in enumerate(reader.messages(connections=chosen)) if i == index)
+            index, raw, gap = -1, None, None   # one pass, one message held: the last, or the nearest
+            for i, (_, stamp, data) in enumerate(reader.messages(connections=chosen)):
+                d = 0 if want is None else abs(int(stamp) - want)
+                if gap is None or d < gap or (want is None and d == gap):
+                    index, raw, gap = i, data, d
+            if raw is None:
+                raise HeightmapError(f"{path}: topic {topic} has no messages")
             msg = reader.deserialize(raw, GRID_MAP)
             ros_version = 1 if not reader.is2 else 2
     except HeightmapError:

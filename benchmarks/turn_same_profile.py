@@ -24,9 +24,7 @@ import sys
 import time
 from pathlib import Path
 
-
-def _row(r: dict) -> dict:
-    return {k: r.get(k) for k in ("n", "acc", "auc", "auc_ci", "ece") if k in r}
+from second_robot import _row  # the same rows as the second robot's benchmark
 
 
 def main(argv=None) -> int:

@@ -47,8 +47,9 @@ def _cmd_info(args: argparse.Namespace) -> int:
     info = {"name": hm.name, "shape_px": list(hm.shape), "resolution_m": hm.resolution_m,
             "width_m": hm.width_m, "height_m": hm.height_m, "relief_m": round(hm.relief_m(), 4),
             "known_fraction": round(hm.known_fraction, 4)}
-    bag = ("frame_id", "origin_m", "topic", "layer", "stamp_ns")   # where a bag's grid map lies
-    info.update({k: hm.meta[k] for k in bag if k in hm.meta})
+    from .ros import PLACE_KEYS
+
+    info.update({k: hm.meta[k] for k in PLACE_KEYS if k in hm.meta})   # where a bag's grid map lies
     print(json.dumps(info) if args.json else "\n".join(f"{k}: {v}" for k, v in info.items()))
     return 0
 

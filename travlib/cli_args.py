@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import math
 import os
 import sys
 
@@ -45,34 +46,44 @@ def heightmap_from_args(source: str, args: argparse.Namespace):
 
 def heightmap_file_from_args(source: str, args: argparse.Namespace) -> str:
     """``source`` as commands that keep a *file* name read it (simulate, import-runs): a bag's grid
-    map is written once as a GeoTIFF in the cache (``bag_heightmaps/``, named by the bag's bytes and
-    the chosen topic, layer and time) and that file is returned; any other source is returned as is
-    (after checking that the bag flags were not given for it)."""
+    map is written once as a GeoTIFF cache entry (kind ``bag_heightmaps``, keyed by where it came
+    from and its heights) and that file is returned; any other source is returned as is (after
+    checking that the bag flags were not given for it)."""
     from .ros._bag import is_bag
 
-    picks = _bag_args(args)
     if not is_bag(source):
-        if any(v is not None for v in picks.values()):
+        if any(v is not None for v in _bag_args(args).values()):
             from .errors import HeightmapError
 
             raise HeightmapError(f"--topic, --layer and --at-time are for bags (.bag, .mcap, .db3 or a "
                                  f"rosbag2 folder), not {source}")
         return source
     import hashlib
-    import json
-    from pathlib import Path
 
-    from .cache import cache_root
+    from .cache import cached
     from .io import save_geotiff
 
     hm = heightmap_from_args(source, args)
-    digest = hashlib.sha256(json.dumps({"meta": hm.meta, "res": hm.resolution_m}, sort_keys=True,
-                                       default=str).encode() + hm.heights_m.tobytes()).hexdigest()[:16]
-    out = Path(cache_root()) / "bag_heightmaps" / f"{Path(source).stem}-{digest}.tif"
-    if not out.is_file():
-        out.parent.mkdir(parents=True, exist_ok=True)
-        save_geotiff(hm, out)
-    return str(out)
+    key = {"bag_meta": hm.meta, "resolution_m": hm.resolution_m,
+           "heights_sha256": hashlib.sha256(hm.heights_m.tobytes()).hexdigest()}
+    folder = cached("bag_heightmaps", key, lambda tmp: save_geotiff(hm, tmp / "heightmap.tif"),
+                    heightmap=hm.name)
+    return str(folder / "heightmap.tif")
+
+
+def comma_floats(text: str, what: str, n: int | None = None) -> tuple[float, ...]:
+    """``"1,-2.5,0"`` as finite floats; ``n``: exactly that many. Anything else is a one-line
+    :class:`~travlib.errors.TravlibError` naming ``what`` (the flag)."""
+    from .errors import TravlibError
+
+    try:
+        values = tuple(float(v) for v in text.split(","))
+    except ValueError:
+        values = ()
+    if not values or (n is not None and len(values) != n) or not all(math.isfinite(v) for v in values):
+        count = "" if n is None else f"{n} "
+        raise TravlibError(f"{what} must be {count}comma-separated numbers, got {text!r}")
+    return values
 
 
 def add_robot_arg(parser: argparse.ArgumentParser, help_text: str | None = None) -> None:

@@ -159,9 +159,9 @@ def dense_map(heightmap: Heightmap, model=None, turn_model=None, orientations: i
                         for yaw in heading_yaws(kt)])
     seconds = time.perf_counter() - t0
     from ..cache import library_version
+    from ..ros import PLACE_KEYS
 
-    where = {k: heightmap.meta[k] for k in ("frame_id", "origin_m", "stamp_ns", "topic", "layer")
-             if k in heightmap.meta}   # a bag's grid map: where it lies (travlib.ros)
+    where = {k: heightmap.meta[k] for k in PLACE_KEYS if k in heightmap.meta}   # a bag's grid map
     meta = {"heightmap": {"name": heightmap.name, "shape": list(heightmap.shape),
                           "resolution_m": heightmap.resolution_m, "source": heightmap.meta.get("source"),
                           **where},

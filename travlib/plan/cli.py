@@ -25,21 +25,10 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import sys
 import time
 
 from ..errors import TravlibError
-
-
-def _floats(text: str, n: int, what: str) -> tuple[float, ...]:
-    try:
-        values = tuple(float(v) for v in text.split(","))
-    except ValueError:
-        values = ()
-    if len(values) != n or not all(math.isfinite(v) for v in values):
-        raise TravlibError(f"{what} must be {n} comma-separated numbers, got {text!r}")
-    return values
 
 
 def _save_figure(fig, path) -> None:
@@ -51,10 +40,11 @@ def _save_figure(fig, path) -> None:
 
 def _cmd_plan(args: argparse.Namespace) -> int:
     from ..cache import atomic_write
+    from ..cli_args import comma_floats
     from . import PlanningGraph, load_planning_map, plan, reachability
 
-    start = _floats(args.start, 3, "--start X,Y,YAW")
-    goal = _floats(args.goal, 2, "--goal X,Y")
+    start = comma_floats(args.start, "--start X,Y,YAW", 3)
+    goal = comma_floats(args.goal, "--goal X,Y", 2)
     t0 = time.perf_counter()
     tmap = load_planning_map(args.map)
     where = tmap.meta.get("heightmap", {}) or {}

@@ -4,7 +4,7 @@ Public API
 ----------
 Reading: :func:`read_gridmap` (one layer of a ``grid_map_msgs/GridMap`` in a ROS 1 ``.bag``, a
 ROS 2 ``.mcap`` / ``.db3`` file or a rosbag2 folder, as a :class:`~travlib.heightmap.Heightmap`),
-:func:`read_gridmap_layer`, :func:`bag_topics`, :func:`is_bag`. Every command that reads a
+:func:`read_gridmap_layer`, :func:`is_bag`. Every command that reads a
 heightmap takes a bag with ``--topic``, ``--layer`` and ``--at-time`` (:mod:`travlib.sources`).
 
 Writing: :func:`export_map` (``travlib export MAP.npz --to nav2|costmap|bag|geotiff``; the
@@ -23,8 +23,9 @@ from __future__ import annotations
 from .._lazy import lazy_face
 
 _EXPORTS = {
-    "._bag": ("read_gridmap", "read_gridmap_layer", "bag_topics", "is_bag", "gridmap_message",
-              "occupancy_grid_message", "write_bag", "GridMapLayer", "BAG_SUFFIXES"),
+    "._bag": ("read_gridmap", "read_gridmap_layer", "is_bag", "gridmap_message",
+              "occupancy_grid_message", "write_bag", "GridMapLayer", "BAG_SUFFIXES",
+              "PLACE_KEYS"),
     "._export": ("export_map", "occupancy_percent", "costmap_cost", "ExportError", "map_frame",
                  "heading_layer_name", "TARGETS", "NAV2_MODES"),
     "._gridmap": ("GridFrame", "grid_to_travlib", "travlib_to_grid"),

@@ -32,6 +32,10 @@ from ._gridmap import (
 )
 from ._types import GRID_MAP, OCCUPANCY_GRID, typestore
 
+#: The keys of a bag heightmap's ``meta`` that say where its grid map lies; a map made of it
+#: (``meta["heightmap"]``) and ``travlib info`` carry them on.
+PLACE_KEYS = ("frame_id", "origin_m", "stamp_ns", "topic", "layer")
+
 #: Suffixes of bag files: ROS 1 ``.bag``; ROS 2 ``.mcap`` and ``.db3`` (a rosbag2 folder also reads).
 BAG_SUFFIXES = (".bag", ".mcap", ".db3")
 
@@ -75,18 +79,6 @@ def _open(path: Path):
 def _one_line(exc: BaseException) -> str:
     text = " ".join(str(a) for a in exc.args) or type(exc).__name__
     return " ".join(text.split())
-
-
-def bag_topics(path: str | Path) -> dict[str, str]:
-    """``{topic: message type}`` of a bag."""
-    path = Path(str(path))
-    try:
-        with _open(path) as reader:
-            return {c.topic: c.msgtype for c in reader.connections}
-    except HeightmapError:
-        raise
-    except Exception as exc:   # rosbags raises its own errors, and struct/zstd/lz4 errors on a corrupt file
-        raise HeightmapError(f"cannot read bag {path}: {_one_line(exc)}") from None
 
 
 def read_gridmap_layer(path: str | Path, topic: str | None = None, layer: str = "elevation",
@@ -267,25 +259,20 @@ def write_bag(path: str | Path, messages: Sequence[tuple[str, str, int, object]]
     try:
         if ros_version == 1:
             target = scratch / path.name
-            with Writer1(target) as writer:
-                conns = {}
-                for topic, msgtype, stamp, msg in messages:
-                    if topic not in conns:
-                        conns[topic] = writer.add_connection(topic, msgtype, typestore=store)
-                    writer.write(conns[topic], int(stamp), store.serialize_ros1(msg, msgtype))
-            result = target
+            writer, serialize = Writer1(target), store.serialize_ros1
         else:
-            folder = scratch / "bag"
-            with Writer2(folder, version=9, storage_plugin=StoragePlugin.MCAP) as writer:
-                conns = {}
-                for topic, msgtype, stamp, msg in messages:
-                    if topic not in conns:
-                        conns[topic] = writer.add_connection(topic, msgtype, typestore=store)
-                    writer.write(conns[topic], int(stamp), store.serialize_cdr(msg, msgtype))
-            if path.suffix.lower() == ".mcap":
-                result = next(folder.glob("*.mcap"))
-            else:
-                result = folder
+            target = scratch / "bag"
+            writer = Writer2(target, version=9, storage_plugin=StoragePlugin.MCAP)
+            serialize = store.serialize_cdr
+        with writer:
+            conns = {}
+            for topic, msgtype, stamp, msg in messages:
+                if topic not in conns:
+                    conns[topic] = writer.add_connection(topic, msgtype, typestore=store)
+                writer.write(conns[topic], int(stamp), serialize(msg, msgtype))
+        result = target
+        if ros_version == 2 and path.suffix.lower() == ".mcap":
+            result = next(target.glob("*.mcap"))   # the folder's one MCAP file: it carries its definitions
         if path.is_dir():
             shutil.rmtree(path)
         elif path.exists():

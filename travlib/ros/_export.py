@@ -67,23 +67,31 @@ def costmap_cost(prob: np.ndarray, lethal_prob: float = 0.05) -> np.ndarray:
     return cost.astype(np.uint8)
 
 
+def _heightmap_corner(tmap, origin_m: Sequence[float] | None) -> tuple[tuple[float, float], object]:
+    """``((x, y), crs)``: where the lower-left corner of ``tmap``'s heightmap lies (module docstring's
+    order) and, for a GeoTIFF heightmap, its coordinate system (else ``None``)."""
+    hm_meta = tmap.meta.get("heightmap", {}) or {}
+    if origin_m is not None:
+        return (float(origin_m[0]), float(origin_m[1])), None
+    if hm_meta.get("origin_m") is not None:
+        return (float(hm_meta["origin_m"][0]), float(hm_meta["origin_m"][1])), None
+    from ..io import source_georeference
+
+    geo = source_georeference(hm_meta["source"]) if hm_meta.get("source") else None
+    return ((geo[0], geo[1]), geo[2]) if geo is not None else ((0.0, 0.0), None)
+
+
 def map_frame(tmap, frame_id: str | None = None, origin_m: Sequence[float] | None = None) -> GridFrame:
     """Where ``tmap``'s cells lie in the ROS frame ``frame_id`` (default: the frame its heightmap came
-    in, a bag's, else ``map``); the origin: module docstring."""
+    in, a bag's, else ``map``); ``origin_m``: its heightmap's lower-left corner there (default: module
+    docstring)."""
     hm_meta = tmap.meta.get("heightmap", {}) or {}
     frame_id = frame_id or hm_meta.get("frame_id") or "map"
-    if origin_m is None:
-        if hm_meta.get("origin_m") is not None:
-            origin_m = hm_meta["origin_m"]
-        else:
-            from ..io import source_georeference
-
-            geo = source_georeference(hm_meta.get("source")) if hm_meta.get("source") else None
-            origin_m = (geo[0], geo[1]) if geo is not None else (0.0, 0.0)
+    origin_m, _ = _heightmap_corner(tmap, origin_m)
     s = float(tmap.stride_m)
     x0 = round(float(origin_m[0]) + float(tmap.x_m[0]) - s / 2, 9)   # to the nm: no 1.9999999999999998
     y0 = round(float(origin_m[1]) + float(tmap.y_m[0]) - s / 2, 9)
-    stamp = int(tmap.meta.get("heightmap", {}).get("stamp_ns") or 0)
+    stamp = int(hm_meta.get("stamp_ns") or 0)
     return GridFrame(frame_id=frame_id, origin_m=(x0, y0), resolution_m=s, shape=tuple(tmap.shape),
                      stamp_ns=stamp)
 
@@ -109,11 +117,10 @@ def select_headings(tmap, headings_deg: Sequence[float] | None) -> list[int]:
     return out
 
 
-def _layers(tmap, headings: list[int] | None) -> dict[str, np.ndarray]:
-    """``{name: [r, c]}``: the minimum over headings, then the chosen headings (``None``: all)."""
-    ks = range(tmap.orientations) if headings is None else headings
+def _layers(tmap, headings: Sequence[int]) -> dict[str, np.ndarray]:
+    """``{name: [r, c]}``: the minimum over headings, then the headings of indices ``headings``."""
     layers = {"traversability_min": tmap.min_prob()}
-    for k in ks:
+    for k in headings:
         layers[heading_layer_name(tmap.yaw_rad[k])] = tmap.prob[k]
     return layers
 
@@ -211,10 +218,10 @@ def export_costmap(tmap, out: Path, frame: GridFrame, headings: list[int],
     return written
 
 
-def export_bag(tmap, out: Path, frame: GridFrame, headings: list[int] | None, topic: str = "/traversability",
+def export_bag(tmap, out: Path, frame: GridFrame, headings: list[int], topic: str = "/traversability",
                elevation: np.ndarray | None = None) -> list[Path]:
     """A ROS 2 bag (``.mcap`` file, or a rosbag2 folder) with one ``grid_map_msgs/GridMap`` on
-    ``topic`` (layers ``elevation`` if known, ``traversability_min``, one per heading (``None``: all),
+    ``topic`` (layers ``elevation`` if known, ``traversability_min``, one per heading of ``headings``,
     ``turnability``) and the minimum's ``nav_msgs/OccupancyGrid`` on ``topic + '/occupancy'``."""
     from ._bag import gridmap_message, occupancy_grid_message, write_bag
     from ._types import GRID_MAP, OCCUPANCY_GRID
@@ -251,35 +258,28 @@ def export_map(tmap, to: str, out, *, headings_deg: Sequence[float] | None = Non
         raise ExportError(f"unknown export target {to!r} (use {', '.join(TARGETS)})")
     t0 = time.perf_counter()
     out = Path(str(out))
-    frame = map_frame(tmap, frame_id, origin_m)
-    chosen = select_headings(tmap, headings_deg)
-    every = None if headings_deg is None else chosen
+    corner, crs = _heightmap_corner(tmap, origin_m)
+    frame = map_frame(tmap, frame_id, corner)
+    if headings_deg is not None:
+        ks = select_headings(tmap, headings_deg)
+    else:
+        ks = list(range(tmap.orientations)) if to in ("bag", "geotiff") else []
     if to == "nav2":
-        files = export_nav2(tmap, out, frame, chosen, mode=mode)
+        files = export_nav2(tmap, out, frame, ks, mode=mode)
     elif to == "costmap":
-        files = export_costmap(tmap, out, frame, chosen, lethal_prob=lethal_prob)
+        files = export_costmap(tmap, out, frame, ks, lethal_prob=lethal_prob)
     elif to == "bag":
-        elev = elevation if elevation is not None else getattr(tmap, "elevation_m", None)
-        files = export_bag(tmap, out, frame, every, topic=topic, elevation=elev)
+        elev = elevation if elevation is not None else tmap.elevation_m
+        files = export_bag(tmap, out, frame, ks, topic=topic, elevation=elev)
     else:
         from ..io import save_map_geotiff
 
         if out.suffix.lower() not in (".tif", ".tiff"):
             raise ExportError(f"--to geotiff needs --out FILE.tif, got {out}")
-        left = frame.origin_m[0] - (float(tmap.x_m[0]) - tmap.stride_m / 2)
-        bottom = frame.origin_m[1] - (float(tmap.y_m[0]) - tmap.stride_m / 2)
-        crs = None
-        if origin_m is None:   # placed by its GeoTIFF heightmap: keep that file's coordinate system too
-            from ..io import source_georeference
-
-            source = (tmap.meta.get("heightmap", {}) or {}).get("source")
-            geo = source_georeference(source) if source else None
-            crs = geo[2] if geo is not None else None
-        files = [save_map_geotiff(tmap, out, left, bottom, crs=crs, headings=every, error=ExportError)]
+        # a GeoTIFF heightmap's coordinate system is kept with its corner
+        files = [save_map_geotiff(tmap, out, *corner, crs=crs, headings=ks, error=ExportError)]
     return {"to": to, "out": str(out), "files": [str(f) for f in files], "frame_id": frame.frame_id,
             "origin_m": [round(v, 6) for v in frame.origin_m], "resolution_m": frame.resolution_m,
             "cells": [int(v) for v in frame.shape],
-            "headings_deg": [round(float(np.degrees(tmap.yaw_rad[k])), 4)
-                             for k in (range(tmap.orientations) if every is None and to in ("bag", "geotiff")
-                                       else chosen)],
+            "headings_deg": [round(float(np.degrees(tmap.yaw_rad[k])), 4) for k in ks],
             "seconds": round(time.perf_counter() - t0, 3)}

@@ -16,8 +16,10 @@ GRID_MAP = "grid_map_msgs/msg/GridMap"
 GRID_MAP_INFO = "grid_map_msgs/msg/GridMapInfo"
 OCCUPANCY_GRID = "nav_msgs/msg/OccupancyGrid"
 
-_GRID_MAP_ROS2 = """\
-std_msgs/Header header
+#: The header line, which ROS 2's ``GridMap`` holds and ROS 1's ``GridMapInfo``.
+_HEADER = "std_msgs/Header header\n"
+#: ``GridMap`` after its header, and ``GridMapInfo`` after its header: the same in both versions.
+_GRID_MAP_BODY = """\
 grid_map_msgs/GridMapInfo info
 string[] layers
 string[] basic_layers
@@ -25,22 +27,7 @@ std_msgs/Float32MultiArray[] data
 uint16 outer_start_index
 uint16 inner_start_index
 """
-_GRID_MAP_INFO_ROS2 = """\
-float64 resolution
-float64 length_x
-float64 length_y
-geometry_msgs/Pose pose
-"""
-_GRID_MAP_ROS1 = """\
-grid_map_msgs/GridMapInfo info
-string[] layers
-string[] basic_layers
-std_msgs/Float32MultiArray[] data
-uint16 outer_start_index
-uint16 inner_start_index
-"""
-_GRID_MAP_INFO_ROS1 = """\
-std_msgs/Header header
+_GRID_MAP_INFO_BODY = """\
 float64 resolution
 float64 length_x
 float64 length_y
@@ -57,8 +44,8 @@ def typestore(ros_version: int):
     if ros_version not in (1, 2):
         raise ValueError(f"ros_version must be 1 or 2, got {ros_version!r}")
     store = get_typestore(Stores.ROS1_NOETIC if ros_version == 1 else Stores.ROS2_HUMBLE)
-    grid, info = ((_GRID_MAP_ROS1, _GRID_MAP_INFO_ROS1) if ros_version == 1
-                  else (_GRID_MAP_ROS2, _GRID_MAP_INFO_ROS2))
+    grid, info = ((_GRID_MAP_BODY, _HEADER + _GRID_MAP_INFO_BODY) if ros_version == 1
+                  else (_HEADER + _GRID_MAP_BODY, _GRID_MAP_INFO_BODY))
     types = {}
     types.update(get_types_from_msg(info, GRID_MAP_INFO))
     types.update(get_types_from_msg(grid, GRID_MAP))

@@ -6,20 +6,9 @@ import argparse
 import json
 import sys
 
-from ..errors import TravlibError
-
-
-def _floats(text: str, what: str, n: int | None = None) -> list[float]:
-    try:
-        values = [float(v) for v in text.split(",") if v.strip()]
-    except ValueError:
-        raise TravlibError(f"{what} must be numbers separated by commas, got {text!r}") from None
-    if n is not None and len(values) != n:
-        raise TravlibError(f"{what} needs {n} numbers, got {text!r}")
-    return values
-
 
 def _cmd_export(args: argparse.Namespace) -> int:
+    from ..cli_args import comma_floats
     from ..travmap import read_map
     from ._export import export_map
 
@@ -27,11 +16,10 @@ def _cmd_export(args: argparse.Namespace) -> int:
     if args.to == "bag" and tmap.elevation_m is None:
         print(f"travlib: note: {args.map} keeps no elevation_m (a map made before travlib kept it): the bag "
               "has no elevation layer; make the map again to get one", file=sys.stderr)
-    info = export_map(
-        tmap, args.to, args.out,
-        headings_deg=None if args.headings is None else _floats(args.headings, "--headings"),
-        frame_id=args.frame, origin_m=None if args.origin is None else _floats(args.origin, "--origin", 2),
-        mode=args.mode, lethal_prob=args.lethal_prob, topic=args.topic)
+    headings = None if args.headings is None else comma_floats(args.headings, "--headings")
+    origin = None if args.origin is None else comma_floats(args.origin, "--origin X,Y", 2)
+    info = export_map(tmap, args.to, args.out, headings_deg=headings, frame_id=args.frame, origin_m=origin,
+                      mode=args.mode, lethal_prob=args.lethal_prob, topic=args.topic)
     if args.json:
         print(json.dumps(info))
     else:

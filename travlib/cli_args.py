@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import argparse
 import contextlib
-import math
 import os
 import sys
 
@@ -69,21 +68,6 @@ def heightmap_file_from_args(source: str, args: argparse.Namespace) -> str:
     folder = cached("bag_heightmaps", key, lambda tmp: save_geotiff(hm, tmp / "heightmap.tif"),
                     heightmap=hm.name)
     return str(folder / "heightmap.tif")
-
-
-def comma_floats(text: str, what: str, n: int | None = None) -> tuple[float, ...]:
-    """``"1,-2.5,0"`` as finite floats; ``n``: exactly that many. Anything else is a one-line
-    :class:`~travlib.errors.TravlibError` naming ``what`` (the flag)."""
-    from .errors import TravlibError
-
-    try:
-        values = tuple(float(v) for v in text.split(","))
-    except ValueError:
-        values = ()
-    if not values or (n is not None and len(values) != n) or not all(math.isfinite(v) for v in values):
-        count = "" if n is None else f"{n} "
-        raise TravlibError(f"{what} must be {count}comma-separated numbers, got {text!r}")
-    return values
 
 
 def add_robot_arg(parser: argparse.ArgumentParser, help_text: str | None = None) -> None:

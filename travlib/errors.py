@@ -2,7 +2,8 @@
 
 Every error a user can cause (a bad file, a bad flag, a map too small) is a
 :class:`TravlibError`; the command line prints its message on one line and
-exits with status 2, with no traceback.
+exits with status 2, with no traceback. :func:`require_positive` and :func:`comma_floats` check
+what users type.
 """
 
 import math
@@ -39,3 +40,16 @@ def require_positive(value, what: str, *, unit: str = "", error: type[TravlibErr
         kind = "a positive integer" if integer else ">= 0" if allow_zero else "positive"
         raise error(f"{what} must be {kind}, got {value}{' ' + unit if unit else ''}")
     return value
+
+
+def comma_floats(text: str, what: str, n: int | None = None) -> tuple[float, ...]:
+    """``"1,-2.5,0"`` as finite floats; ``n``: exactly that many. Anything else is a one-line
+    :class:`TravlibError` naming ``what`` (the flag)."""
+    try:
+        values = tuple(float(v) for v in text.split(","))
+    except ValueError:
+        values = ()
+    if not values or (n is not None and len(values) != n) or not all(math.isfinite(v) for v in values):
+        count = "" if n is None else f"{n} "
+        raise TravlibError(f"{what} must be {count}comma-separated numbers, got {text!r}")
+    return values

@@ -40,7 +40,7 @@ def _save_figure(fig, path) -> None:
 
 def _cmd_plan(args: argparse.Namespace) -> int:
     from ..cache import atomic_write
-    from ..cli_args import comma_floats
+    from ..errors import comma_floats
     from . import PlanningGraph, load_planning_map, plan, reachability
 
     start = comma_floats(args.start, "--start X,Y,YAW", 3)

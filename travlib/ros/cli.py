@@ -8,7 +8,7 @@ import sys
 
 
 def _cmd_export(args: argparse.Namespace) -> int:
-    from ..cli_args import comma_floats
+    from ..errors import comma_floats
     from ..travmap import read_map
     from ._export import export_map
 

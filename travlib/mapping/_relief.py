@@ -10,6 +10,13 @@ How: over a disc ``D`` of offsets ``(u, v)`` from the cell, symmetric so that ``
 sum u v = 0`` and ``sum u^2 = sum v^2 = I``, the plane's residual variance is
 ``S2 / n - (S1 / n)^2 - (Su^2 + Sv^2) / (n I)`` with ``S1 = sum h``, ``S2 = sum h^2``, ``Su = sum u h``,
 ``Sv = sum v h``: five correlations of the heightmap with the disc and its two moments, by FFT.
+
+:func:`ahead_relief_map` does the same over the rectangle a move from rest drives over
+(:func:`travlib.classify.ahead_region_m`), which turns with the robot: one set of correlations per
+heading, shared by opposite headings (the rectangle about its centre is symmetric under a half turn,
+``u, v -> -u, -v``, and the residual is quadratic in ``Su, Sv``), sampled at the rectangle's centre.
+The discrete rectangle's offsets need not have ``sum u v = 0``: the plane's residual variance is
+``S2 / n - (S1 / n)^2 - s^T M^-1 s / n`` with ``s = (Su, Sv)`` and ``M`` the offsets' second moments.
 """
 
 from __future__ import annotations
@@ -18,7 +25,7 @@ import numpy as np
 
 from ..heightmap import Heightmap
 
-__all__ = ["relief_map"]
+__all__ = ["ahead_relief_map", "relief_map"]
 
 
 def _disc(radius_px: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -60,3 +67,72 @@ def relief_map(hm: Heightmap, x_m, y_m, radius_m: float) -> np.ndarray:
     r = np.clip(np.floor(np.asarray(y_m, dtype=np.float64) / res).astype(int), 0, hm.shape[0] - 1)
     c = np.clip(np.floor(np.asarray(x_m, dtype=np.float64) / res).astype(int), 0, hm.shape[1] - 1)
     return relief[np.ix_(r, c)]
+
+
+def _rectangle_relief(spectra, shape: list[int], image_shape, k: int, res: float, yaw: float,
+                      half_length: float, half_width: float) -> np.ndarray:
+    """Relief [m] at every map pixel over the rectangle ``|u| <= half_length``, ``|v| <= half_width`` about
+    it, turned by ``yaw`` (module docstring); ``spectra``: the map's ``h``, ``h^2`` and known mask,
+    transformed at ``shape``; ``k``: the kernel's half side [px]."""
+    from scipy import fft
+
+    d = np.arange(-k, k + 1, dtype=np.float64) * res
+    dx, dy = np.meshgrid(d, d)
+    c, s = np.cos(yaw), np.sin(yaw)
+    u, v = c * dx + s * dy, -s * dx + c * dy
+    mask = ((np.abs(u) <= half_length) & (np.abs(v) <= half_width)).astype(np.float64)
+    uu, vv = u * mask, v * mask
+    n = mask.sum()
+    m_inv = np.linalg.inv(np.array([[(uu * uu).sum(), (uu * vv).sum()],
+                                    [(uu * vv).sum(), (vv * vv).sum()]]))
+
+    def corr(spectrum, kernel):  # correlation = convolution with the flipped kernel, offset by k
+        full = fft.irfft2(spectrum * fft.rfft2(kernel[::-1, ::-1], shape), shape)
+        return full[k:k + image_shape[0], k:k + image_shape[1]]
+
+    h_spec, h2_spec, known_spec = spectra
+    s1, s2, count = corr(h_spec, mask), corr(h2_spec, mask), corr(known_spec, mask)
+    su, sv = corr(h_spec, uu), corr(h_spec, vv)
+    quad = m_inv[0, 0] * su * su + 2 * m_inv[0, 1] * su * sv + m_inv[1, 1] * sv * sv
+    relief = np.sqrt(np.maximum(s2 / n - (s1 / n) ** 2 - quad / n, 0.0))  # FFT rounding: tiny negatives
+    relief[count < n - 0.5] = np.nan
+    return relief
+
+
+def ahead_relief_map(hm: Heightmap, x_m, y_m, yaws_rad, region_m: tuple[float, float, float]) -> np.ndarray:
+    """``(K, R, C)`` relief ahead [m] at the cells ``(x_m[c], y_m[r])`` for the headings ``yaws_rad``
+    ``(K,)``: the RMS deviation from their least-squares plane of the heights whose pixel centres lie in
+    the robot-frame rectangle ``region_m = (u_rear, u_front, half_width)``
+    (:func:`travlib.classify.ahead_region_m`) of a robot at the cell heading ``yaw`` (module docstring);
+    NaN where it reaches an unknown height or the map's edge.
+
+    It is :func:`travlib.classify.ahead_relief_m` of the cell's patch, up to resampling (the map's pixels
+    against the patch's, the rectangle's centre taken at the map pixel that holds it).
+    """
+    from scipy import fft
+
+    res = float(hm.resolution_m)
+    rear, front, half_width = (float(v) for v in region_m)
+    half_length, centre = 0.5 * (front - rear), 0.5 * (front + rear)
+    z = hm.heights_m.astype(np.float64)
+    known = np.isfinite(z)
+    h = np.where(known, z - (np.mean(z[known]) if known.any() else 0.0), 0.0)
+    k = int(np.ceil(np.hypot(half_length, half_width) / res)) + 1
+    shape = [fft.next_fast_len(n + 2 * k, real=True) for n in h.shape]
+    spectra = [fft.rfft2(a, shape) for a in (h, h * h, known.astype(np.float64))]
+    x = np.asarray(x_m, dtype=np.float64)
+    y = np.asarray(y_m, dtype=np.float64)
+    yaws = np.asarray(yaws_rad, dtype=np.float64)
+    out = np.full((len(yaws), len(y), len(x)), np.nan)
+    by_axis: dict[float, np.ndarray] = {}   # opposite headings share one rectangle
+    for i, yaw in enumerate(yaws):
+        axis = round(float(np.degrees(yaw)) % 180.0, 6) % 180.0
+        if axis not in by_axis:
+            by_axis[axis] = _rectangle_relief(spectra, shape, h.shape, k, res, float(yaw), half_length,
+                                              half_width)
+        r = np.floor((y + centre * np.sin(yaw)) / res).astype(int)
+        c = np.floor((x + centre * np.cos(yaw)) / res).astype(int)
+        inside = ((r >= 0) & (r < hm.shape[0]))[:, None] & ((c >= 0) & (c < hm.shape[1]))[None, :]
+        block = by_axis[axis][np.ix_(np.clip(r, 0, hm.shape[0] - 1), np.clip(c, 0, hm.shape[1] - 1))]
+        out[i] = np.where(inside, block, np.nan)
+    return out

@@ -125,3 +125,59 @@ def test_starts_from_rest_get_their_own_map_and_smooth_ground_keeps_its_own():
     old = planning_card(p, y, ["t/a"])
     assert "from_rest" not in old and apply_planning_calibration(old, [0.9], from_rest=True) == \
         pytest.approx(apply_planning_calibration(old, [0.9]))
+
+
+def test_the_ground_ahead_is_the_robots_footprint_and_one_edge_not_what_lies_behind():
+    from travlib.classify import ahead_region_m, ahead_relief_m, patch_relief_m
+    from travlib.classify._planning import AHEAD_INSET_M
+    from travlib.mapping import FeasibilityConfig
+    from travlib.patches import PatchConfig, patch_axes_m
+    from travlib.sim.robots import get_robot
+
+    robot = get_robot("p3at")
+    rear, front, half_width = ahead_region_m(robot)
+    assert rear == pytest.approx(-robot.length_m / 2 + AHEAD_INSET_M)
+    assert front == pytest.approx(robot.length_m / 2 + robot.scaled.plan_spacing_m)
+    assert half_width == pytest.approx(robot.width_m / 2 - AHEAD_INSET_M)
+    assert AHEAD_INSET_M == FeasibilityConfig().edge_m              # the belly's inset, one rule
+    uu, vv = np.meshgrid(patch_axes_m(PatchConfig()), patch_axes_m(PatchConfig()))
+    wall_behind = np.where(uu < -robot.length_m / 2, 0.4, 0.0)
+    hole_beside = np.where(np.abs(vv) > robot.width_m / 2 + 0.01, -0.3, 0.0)
+    wall_far = np.where(uu > front + 0.03, 0.4, 0.0)
+    slope = 0.2 * uu - 0.1 * vv
+    step_ahead = np.where(uu > robot.length_m / 2 + 0.05, 0.08, 0.0)
+    rock_under = np.where(np.hypot(uu - 0.1, vv) < 0.06, 0.1, 0.0)       # under its belly
+    patches = np.stack([wall_behind, hole_beside, wall_far, slope, step_ahead, rock_under])
+    ahead = ahead_relief_m(patches, robot)
+    assert ahead[:4] == pytest.approx(0.0, abs=1e-9)                # nothing it drives over
+    assert (ahead[4:] > 0.0085).all()                               # a step it drives onto, a rock under it
+    assert (patch_relief_m(patches[[0, 1, 2]]) > 0.05).all()        # the disc sees all of them
+    nan = wall_behind.copy()
+    nan[30, 35] = np.nan
+    assert np.isnan(ahead_relief_m(nan[None], robot)[0])
+
+
+def test_starts_from_rest_with_clear_ground_ahead_get_their_own_map():
+    rng = np.random.default_rng(3)
+    n = 8000
+    p = rng.uniform(0.0, 1.0, n)
+    rest = rng.random(n) < 0.2
+    relief = np.full(n, 0.05)
+    ahead = np.where(rng.random(n) < 0.3, 0.002, 0.05)
+    clear = rest & (ahead < 0.01)
+    y = np.where(clear, rng.random(n) < 0.995, rng.random(n) < np.where(rest, 0.8 * p, p))
+    card = planning_card(p, y, ["t/a"], relief_m=relief, smooth_relief_m=0.0085, from_rest=rest,
+                         ahead_relief_m=ahead)
+    ca, fr = card["clear_ahead"], card["from_rest"]
+    assert ca["n"] == int(clear.sum()) and fr["n"] == int((rest & ~clear).sum())
+    assert ca["p_min"] == pytest.approx(p[clear].min()) and "clear ahead" in fr["population"]
+    q = apply_planning_calibration(card, [0.3, 0.3, 0.3], [0.05] * 3, from_rest=np.array([True, True, False]),
+                                   ahead_relief_m=[0.002, 0.05, 0.002])
+    assert q[0] > 0.98 > 0.5 > q[1]                                 # clear ahead from rest: it drives away
+    assert q[2] == pytest.approx(apply_planning_calibration(card, [0.3])[0])   # driving: the main map
+    without = apply_planning_calibration(card, [0.3], [0.05], from_rest=True)
+    assert without == pytest.approx(q[1])                           # relief ahead unknown: the from_rest map
+    assert card["clear_ahead"]["ece_after"] < 0.05
+    few = planning_card(p, y, ["t/a"], relief_m=relief, smooth_relief_m=0.0085, from_rest=rest,
+                        ahead_relief_m=np.where(np.arange(n) < 300, ahead, 0.05))
+    assert "clear_ahead" not in few and few["from_rest"]["n"] == int(rest.sum())

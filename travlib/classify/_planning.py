@@ -58,6 +58,23 @@ Starts from rest (:func:`rest_mask`, ``card["planning"]["from_rest"]``)
     smooth map either way (a plane is left from rest as surely as driving: the smooth stratum holds
     both kinds).
 
+Clear ground ahead of a start from rest (:func:`ahead_relief_m`, ``card["planning"]["clear_ahead"]``)
+    A planned robot that has just turned away from an obstacle starts its move with the obstacle
+    right behind it (a wall against its rear), a pose the training runs, which start at random
+    poses and drive forward, hardly ever hold: the network sees the wall in the patch's rear half
+    and says 0.34 where the robot simply drives away. A move from rest covers only the ground under
+    the robot and one edge ahead (the label's ``d`` within ``T`` too: at most ``v T`` of travel);
+    what lies behind its rear or beside it cannot stop it. :func:`ahead_region_m` is that ground,
+    from the robot's rear to one planning edge past its front, across its width, both less
+    :data:`AHEAD_INSET_M` (terrain touching its faces is not ground it drives over; the feasibility
+    test's inset), and its *relief ahead* the RMS deviation of those heights from their plane. A
+    start from rest whose disc is not smooth but whose ground ahead is (relief ahead at most the
+    smooth threshold) gets its own monotone map, fitted on the held-out runs' first poses of that
+    kind (``p`` still matters: a steep plane); the other starts from rest keep the ``from_rest`` map,
+    now fitted on them alone. Whether a pose's body fits there at all is
+    :func:`travlib.mapping.feasible_poses`, not this map. A map of the relief ahead is
+    :func:`travlib.mapping.ahead_relief_map` (one rectangle per heading).
+
 Card (``card["planning"]``)
     ``method``, ``population``, ``label``, ``n`` (arrival samples), ``positive_fraction``,
     ``knots_p``, ``knots_q`` (the main map: fitted on the samples that are not smooth when a
@@ -66,8 +83,12 @@ Card (``card["planning"]``)
     ``relief_max_m``, ``relief_rule``, ``n``, ``positive_fraction``, ``p_min`` (the lowest ``p``
     the smooth map applies to), ``knots_p``, ``knots_q``; ``from_rest`` (when at least ``2 *
     min_block`` first poses of both classes are not smooth): ``population``, ``n``,
-    ``positive_fraction``, ``knots_p``, ``knots_q``, ``ece_after``. Without ``from_rest`` the main map
-    is fitted on every arrival that is not smooth, starts included (cards before training procedure 6).
+    ``positive_fraction``, ``knots_p``, ``knots_q``, ``ece_after``; ``clear_ahead`` (when at least ``2 *
+    min_block`` of those starts are clear ahead and as many are not): ``population``, ``relief_max_m``,
+    ``relief_rule``, ``n``, ``positive_fraction``, ``p_min``, ``knots_p``, ``knots_q``, ``ece_after``.
+    Without ``from_rest`` the main map is fitted on every arrival that is not smooth, starts included
+    (cards before training procedure 6); without ``clear_ahead`` every start from rest that is not
+    smooth gets the ``from_rest`` map.
 """
 
 from __future__ import annotations
@@ -77,7 +98,8 @@ import numpy as np
 from ..errors import ModelError
 from ..metrics import expected_calibration_error
 
-__all__ = ["PLANNING_METHOD", "SMOOTH_RELIEF_WHEEL_FRACTION", "apply_planning_calibration", "arrival_flags",
+__all__ = ["AHEAD_INSET_M", "PLANNING_METHOD", "SMOOTH_RELIEF_WHEEL_FRACTION", "ahead_mask", "ahead_region_m",
+           "ahead_relief_m", "apply_planning_calibration", "arrival_flags",
            "arrival_mask", "dataset_arrivals", "fit_planning", "fit_planning_calibration", "move_proba",
            "patch_relief_m", "planning_card", "rest_mask", "smooth_relief_m"]
 
@@ -85,11 +107,17 @@ PLANNING_METHOD = ("isotonic regression of the label of arrival samples (moving 
                    "at the start of their run) of the held-out terrains on the calibrated P; Laplace "
                    "estimate per block; linear between knots; smooth patches (relief at most a tenth of the "
                    "wheel radius) mapped on their own; starts from rest (a run's first pose) mapped on "
-                   "their own")
+                   "their own, those with clear ground ahead (relief over the footprint and one edge ahead "
+                   "at most the same) apart")
 
 #: A patch is smooth when its relief (:func:`patch_relief_m`) is at most this fraction of the robot's wheel
 #: radius (module docstring).
 SMOOTH_RELIEF_WHEEL_FRACTION = 0.1
+
+#: The region ahead of a move from rest (:func:`ahead_region_m`) stops this far inside the robot's rear and
+#: sides [m]: terrain touching its faces (a wall against its rear) is not ground it drives over; the
+#: belly's inset of :class:`travlib.mapping.FeasibilityConfig`.
+AHEAD_INSET_M = 0.03
 
 
 def smooth_relief_m(robot=None) -> float:
@@ -103,13 +131,36 @@ def smooth_relief_m(robot=None) -> float:
     return SMOOTH_RELIEF_WHEEL_FRACTION * float(robot.wheel_radius_m)
 
 
-def _disc_projection(side_px: int) -> tuple[np.ndarray, np.ndarray]:
-    """The inscribed disc of a ``side_px`` square patch (bool mask) and the projection onto planes over it."""
+def _plane_projection(mask: np.ndarray) -> np.ndarray:
+    """The projection onto planes over the pixels of ``mask`` (a patch-shaped bool array), in their order."""
+    u = np.arange(mask.shape[1]) - (mask.shape[1] - 1) / 2.0
+    v = np.arange(mask.shape[0]) - (mask.shape[0] - 1) / 2.0
+    uu, vv = np.meshgrid(u, v)
+    design = np.stack([np.ones(int(mask.sum())), uu[mask], vv[mask]], axis=1)
+    return design @ np.linalg.pinv(design)
+
+
+def _disc_mask(side_px: int) -> np.ndarray:
+    """The inscribed disc of a ``side_px`` square patch (bool mask)."""
     u = np.arange(side_px) - (side_px - 1) / 2.0
     uu, vv = np.meshgrid(u, u)
-    disc = uu ** 2 + vv ** 2 <= (side_px / 2.0) ** 2
-    design = np.stack([np.ones(int(disc.sum())), uu[disc], vv[disc]], axis=1)
-    return disc, design @ np.linalg.pinv(design)
+    return uu ** 2 + vv ** 2 <= (side_px / 2.0) ** 2
+
+
+def _masked_relief_m(patches, mask: np.ndarray, batch: int) -> np.ndarray:
+    """RMS deviation of each patch's heights under ``mask`` from their least-squares plane [m]; NaN where
+    the mask holds an unknown height."""
+    patches = np.asarray(patches)
+    if patches.ndim != 3 or patches.shape[1:] != mask.shape:
+        raise ModelError(f"patches must be (n, {mask.shape[0]}, {mask.shape[1]}), got shape {patches.shape}")
+    proj = _plane_projection(mask)
+    out = np.empty(len(patches))
+    for a in range(0, len(patches), batch):
+        h = patches[a:a + batch][:, mask].astype(np.float64)
+        h -= h.mean(axis=1, keepdims=True)  # NaN stays NaN: an unknown height makes the relief unknown
+        res = h - h @ proj.T
+        out[a:a + batch] = np.sqrt(np.mean(res * res, axis=1))
+    return out
 
 
 def patch_relief_m(patches, *, batch: int = 8192) -> np.ndarray:
@@ -119,14 +170,49 @@ def patch_relief_m(patches, *, batch: int = 8192) -> np.ndarray:
     patches = np.asarray(patches)
     if patches.ndim != 3 or patches.shape[1] != patches.shape[2]:
         raise ModelError(f"patches must be (n, m, m), got shape {patches.shape}")
-    disc, proj = _disc_projection(patches.shape[1])
-    out = np.empty(len(patches))
-    for a in range(0, len(patches), batch):
-        h = patches[a:a + batch][:, disc].astype(np.float64)
-        h -= h.mean(axis=1, keepdims=True)  # NaN stays NaN: an unknown height makes the relief unknown
-        res = h - h @ proj.T
-        out[a:a + batch] = np.sqrt(np.mean(res * res, axis=1))
-    return out
+    return _masked_relief_m(patches, _disc_mask(patches.shape[1]), batch)
+
+
+def ahead_region_m(robot=None) -> tuple[float, float, float]:
+    """``(u_rear, u_front, half_width)`` [m] of the ground a move from rest drives over, in the robot's
+    frame (``u`` forward from its centre): from its rear, less :data:`AHEAD_INSET_M`, to its front plus
+    one planning edge (the scale's ``plan_spacing_m``), across its width less the inset on each side
+    (module docstring). ``robot``: a :class:`~travlib.robot_spec.RobotSpec` or a registered robot's name
+    (default: the simulation's)."""
+    from ..sim import RunConfig
+    from ..sim.robots import get_robot
+
+    robot = robot if hasattr(robot, "length_m") else get_robot(robot or RunConfig.robot)
+    half_length, half_width = 0.5 * float(robot.length_m), 0.5 * float(robot.width_m)
+    return (-half_length + AHEAD_INSET_M, half_length + float(robot.scaled.plan_spacing_m),
+            half_width - AHEAD_INSET_M)
+
+
+def ahead_mask(patch, region_m: tuple[float, float, float]) -> np.ndarray:
+    """The pixels of a patch (a :class:`~travlib.patches.PatchConfig`) whose centres lie in the robot-frame
+    rectangle ``region_m`` (:func:`ahead_region_m`); :class:`ModelError` when it leaves the patch."""
+    from ..patches import patch_axes_m
+
+    rear, front, half_width = region_m
+    if front > 0.5 * float(patch.side_m) or -rear > 0.5 * float(patch.side_m) or half_width <= 0:
+        raise ModelError(f"the region ahead {region_m} m does not fit a {float(patch.side_m):g} m patch")
+    axis = patch_axes_m(patch)
+    uu, vv = np.meshgrid(axis, axis)
+    return (uu >= rear) & (uu <= front) & (np.abs(vv) <= half_width)
+
+
+def ahead_relief_m(patches, robot=None, patch=None, *, batch: int = 8192) -> np.ndarray:
+    """Relief ahead of each patch's robot [m]: the RMS deviation from their least-squares plane of the
+    heights of the patch's pixels in :func:`ahead_region_m` (module docstring, "Starts from rest");
+    NaN where one is unknown. ``patch``: the patches' :class:`~travlib.patches.PatchConfig` (default: the
+    robot's)."""
+    from ..patches import PatchConfig
+    from ..sim import RunConfig
+    from ..sim.robots import get_robot
+
+    robot = robot if hasattr(robot, "length_m") else get_robot(robot or RunConfig.robot)
+    patch = patch or PatchConfig.for_robot(robot)
+    return _masked_relief_m(patches, ahead_mask(patch, ahead_region_m(robot)), batch)
 
 
 def arrival_mask(samples, horizon_s: float, threshold_m: float, sample_rate_hz: float) -> np.ndarray:
@@ -205,7 +291,8 @@ def fit_planning_calibration(p, y, *, min_block: int = 50,
     return centre, q
 
 
-def apply_planning_calibration(planning: dict, p, relief_m=None, *, from_rest=False) -> np.ndarray:
+def apply_planning_calibration(planning: dict, p, relief_m=None, *, from_rest=False,
+                               ahead_relief_m=None) -> np.ndarray:
     """The move probability of calibrated P ``p`` by a card's ``planning`` entry (NaN stays NaN).
 
     ``relief_m`` (broadcast against ``p``; :func:`patch_relief_m`): where the entry has a ``smooth``
@@ -214,66 +301,112 @@ def apply_planning_calibration(planning: dict, p, relief_m=None, *, from_rest=Fa
     shipped CNN below the smooth map wherever both apply, so leaving the relief out is conservative).
     ``from_rest`` (bool, broadcast against ``p``): the move starts at rest (module docstring); where the
     entry has a ``from_rest`` map it replaces the main one there (the smooth map still wins).
+    ``ahead_relief_m`` (broadcast against ``p``; :func:`ahead_relief_m`): where the entry has a
+    ``clear_ahead`` map, moves from rest whose ground ahead is clear (relief at most its
+    ``relief_max_m``, ``p`` at least its ``p_min``) use it (the smooth map still wins).
     """
     p = np.asarray(p, dtype=np.float64)
-    out = np.interp(p, np.asarray(planning["knots_p"], float), np.asarray(planning["knots_q"], float))
+    out = _knots(planning, p)
     rest = planning.get("from_rest")
     if rest and np.any(from_rest):
-        q = np.interp(p, np.asarray(rest["knots_p"], float), np.asarray(rest["knots_q"], float))
-        out = np.where(np.broadcast_to(np.asarray(from_rest, dtype=bool), p.shape), q, out)
+        out = np.where(np.broadcast_to(np.asarray(from_rest, dtype=bool), p.shape), _knots(rest, p), out)
+    clear = planning.get("clear_ahead")
+    if clear and ahead_relief_m is not None and np.any(from_rest):
+        use = np.broadcast_to(np.asarray(from_rest, dtype=bool), p.shape) & _stratum(clear, p, ahead_relief_m)
+        out = np.where(use, _knots(clear, p), out)
     smooth = planning.get("smooth")
     if smooth and relief_m is not None:
-        relief = np.broadcast_to(np.asarray(relief_m, dtype=np.float64), p.shape)
-        with np.errstate(invalid="ignore"):
-            use = (relief <= float(smooth["relief_max_m"])) & (p >= float(smooth["p_min"]))
-        q = np.interp(p, np.asarray(smooth["knots_p"], float), np.asarray(smooth["knots_q"], float))
-        out = np.where(use, q, out)
+        out = np.where(_stratum(smooth, p, relief_m), _knots(smooth, p), out)
     return np.where(np.isfinite(p), out, np.nan)
 
 
+def _knots(entry: dict, p: np.ndarray) -> np.ndarray:
+    """A map's ``(knots_p, knots_q)`` at ``p``, linear between knots."""
+    return np.interp(p, np.asarray(entry["knots_p"], float), np.asarray(entry["knots_q"], float))
+
+
+def _stratum(entry: dict, p: np.ndarray, relief_m) -> np.ndarray:
+    """Where a relief stratum's map applies: relief at most its ``relief_max_m``, ``p`` at least its
+    ``p_min`` (NaN relief: never)."""
+    relief = np.broadcast_to(np.asarray(relief_m, dtype=np.float64), p.shape)
+    with np.errstate(invalid="ignore"):
+        return (relief <= float(entry["relief_max_m"])) & (p >= float(entry["p_min"]))
+
+
 def planning_card(p, y, fitted_on, *, relief_m=None, smooth_relief_m: float | None = None,
-                  from_rest=None, min_block: int = 50) -> dict:
+                  from_rest=None, ahead_relief_m=None, min_block: int = 50) -> dict:
     """The card's ``planning`` entry (module docstring) fitted on the calibrated ``p`` and labels ``y`` of
     arrival samples; with their ``relief_m`` and the robot's ``smooth_relief_m`` (:func:`smooth_relief_m`),
     a ``smooth`` map when at least ``2 * min_block`` samples are smooth; with ``from_rest`` (bool: which
     arrivals are their run's first pose, :func:`rest_mask`), a ``from_rest`` map when at least ``2 *
-    min_block`` of them, of both classes, are not smooth."""
+    min_block`` of them, of both classes, are not smooth; with their ``ahead_relief_m`` as well
+    (:func:`ahead_relief_m`), a ``clear_ahead`` map of the starts from rest, not smooth, whose ground
+    ahead is clear (relief at most ``smooth_relief_m``), when at least ``2 * min_block`` are and as
+    many are not (the ``from_rest`` map is then fitted on those)."""
     p = np.asarray(p, dtype=np.float64)
     y = np.asarray(y, dtype=bool)
     smooth = np.zeros(len(p), dtype=bool)
     if relief_m is not None and smooth_relief_m is not None:
-        with np.errstate(invalid="ignore"):
-            smooth = (np.asarray(relief_m, dtype=np.float64) <= smooth_relief_m) & np.isfinite(p)
+        smooth = _below(relief_m, smooth_relief_m) & np.isfinite(p)
         if smooth.sum() < 2 * min_block or (~smooth).sum() < 2 * min_block:
             smooth[:] = False
     rest = np.zeros(len(p), dtype=bool) if from_rest is None else np.asarray(from_rest, dtype=bool) & ~smooth
+    clear = np.zeros(len(p), dtype=bool)
+    if ahead_relief_m is not None and smooth_relief_m is not None:
+        clear = rest & _below(ahead_relief_m, smooth_relief_m) & np.isfinite(p)
+        left = rest & ~clear
+        if clear.sum() < 2 * min_block or left.sum() < 2 * min_block or y[left].all() or not y[left].any():
+            clear[:] = False
+    rest &= ~clear
     if rest.sum() < 2 * min_block or y[rest].all() or not y[rest].any():
         rest[:] = False
-    main = ~smooth & ~rest
+    main = ~smooth & ~rest & ~clear
     knots_p, knots_q = fit_planning_calibration(p[main], y[main], min_block=min_block)
     entry = {"method": PLANNING_METHOD, "population": "arrival samples of the held-out terrains",
              "label": "the paper's: advances more than d within T", "n": int(len(y)),
              "positive_fraction": float(y.mean()), "knots_p": [float(v) for v in knots_p],
              "knots_q": [float(v) for v in knots_q], "fitted_on": list(fitted_on)}
     if smooth.any():
-        sp, sq = fit_planning_calibration(p[smooth], y[smooth], min_block=min_block, one_class=True)
         entry["smooth"] = {"relief_max_m": float(smooth_relief_m),
                            "relief_rule": "RMS deviation of the patch's inscribed disc from its plane at "
                                           f"most {SMOOTH_RELIEF_WHEEL_FRACTION:g} x the wheel radius",
-                           "n": int(smooth.sum()), "positive_fraction": float(y[smooth].mean()),
-                           "p_min": float(np.min(p[smooth])),
-                           "knots_p": [float(v) for v in sp], "knots_q": [float(v) for v in sq]}
+                           **_stratum_entry(p[smooth], y[smooth], min_block)}
     if rest.any():
         rp, rq = fit_planning_calibration(p[rest], y[rest], min_block=min_block)
-        entry["from_rest"] = {"population": "first pose of each held-out run (at rest), not smooth",
+        entry["from_rest"] = {"population": "first pose of each held-out run (at rest), not smooth" +
+                                            (", not clear ahead" if clear.any() else ""),
                               "n": int(rest.sum()), "positive_fraction": float(y[rest].mean()),
                               "knots_p": [float(v) for v in rp], "knots_q": [float(v) for v in rq]}
-    q = apply_planning_calibration(entry, p, relief_m, from_rest=rest)
+    if clear.any():
+        entry["clear_ahead"] = {"population": "first pose of each held-out run (at rest), not smooth, "
+                                              "clear ahead",
+                                "relief_max_m": float(smooth_relief_m),
+                                "relief_rule": "RMS deviation from its plane of the ground from the "
+                                               "robot's rear to one planning edge past its front, "
+                                               f"{AHEAD_INSET_M:g} m inside its rear and sides "
+                                               "(ahead_region_m), at most "
+                                               f"{SMOOTH_RELIEF_WHEEL_FRACTION:g} x the wheel radius",
+                                **_stratum_entry(p[clear], y[clear], min_block)}
+    q = apply_planning_calibration(entry, p, relief_m, from_rest=rest | clear, ahead_relief_m=ahead_relief_m)
     entry["ece_before"] = float(expected_calibration_error(y, p))
     entry["ece_after"] = float(expected_calibration_error(y, q))
-    if rest.any():
-        entry["from_rest"]["ece_after"] = float(expected_calibration_error(y[rest], q[rest]))
+    for name, where in (("from_rest", rest), ("clear_ahead", clear)):
+        if where.any():
+            entry[name]["ece_after"] = float(expected_calibration_error(y[where], q[where]))
     return entry
+
+
+def _below(relief_m, limit_m: float) -> np.ndarray:
+    """``relief_m <= limit_m`` (NaN: False)."""
+    with np.errstate(invalid="ignore"):
+        return np.asarray(relief_m, dtype=np.float64) <= limit_m
+
+
+def _stratum_entry(p: np.ndarray, y: np.ndarray, min_block: int) -> dict:
+    """``n``, ``positive_fraction``, ``p_min`` and the knots of a relief stratum's map (one class allowed)."""
+    sp, sq = fit_planning_calibration(p, y, min_block=min_block, one_class=True)
+    return {"n": int(len(p)), "positive_fraction": float(y.mean()), "p_min": float(np.min(p)),
+            "knots_p": [float(v) for v in sp], "knots_q": [float(v) for v in sq]}
 
 
 def _label_rule(meta: dict) -> tuple[float, float, float]:
@@ -330,21 +463,25 @@ def fit_planning(model, split, *, progress: bool = False) -> dict | None:
     y = nat.labels[sel]
     if len(sel) < 100 or y.all() or not y.any():
         return None
-    p, relief = [], []
+    robot = getattr(model, "robot_spec", None)
+    p, relief, ahead = [], [], []
     for a in range(0, len(sel), 8192):
         x = nat.patches(sel[a:a + 8192])
         p.append(model.predict_proba(x))
         relief.append(patch_relief_m(x))
+        ahead.append(ahead_relief_m(x, robot, getattr(model, "patch", None)))
     return planning_card(np.concatenate(p), y, split.val_groups, relief_m=np.concatenate(relief),
-                         smooth_relief_m=smooth_relief_m(getattr(model, "robot_spec", None)),
-                         from_rest=first[sel])
+                         smooth_relief_m=smooth_relief_m(robot), from_rest=first[sel],
+                         ahead_relief_m=np.concatenate(ahead))
 
 
-def move_proba(model, p, relief_m=None, *, from_rest=False) -> np.ndarray:
+def move_proba(model, p, relief_m=None, *, from_rest=False, ahead_relief_m=None) -> np.ndarray:
     """The move probability (planning semantics) of calibrated P ``p`` of ``model`` (with the patches'
-    ``relief_m`` when known, and for moves started at rest with ``from_rest``:
-    :func:`apply_planning_calibration`); ``p`` itself for a model whose card has no ``planning`` entry."""
+    ``relief_m`` when known, and for moves started at rest with ``from_rest`` and the relief ahead
+    ``ahead_relief_m`` when known: :func:`apply_planning_calibration`); ``p`` itself for a model whose
+    card has no ``planning`` entry."""
     planning = (getattr(model, "card", None) or {}).get("planning")
     if not planning:
         return np.asarray(p, dtype=np.float64)
-    return apply_planning_calibration(planning, p, relief_m, from_rest=from_rest)
+    return apply_planning_calibration(planning, p, relief_m, from_rest=from_rest,
+                                      ahead_relief_m=ahead_relief_m)

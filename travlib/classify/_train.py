@@ -23,8 +23,9 @@ MODEL_FILE = "model.npz"
 #: sample of the held-out groups; cards with both validation views; 4: the planning-semantics map of
 #: traversability models in ``card["planning"]``, turn patches in the frame of a counter-clockwise turn;
 #: 5: the planning map's own map of smooth patches, ``card["planning"]["smooth"]``; 6: its own map of
-#: starts from rest, ``card["planning"]["from_rest"]``).
-PROCEDURE_VERSION = 6
+#: starts from rest, ``card["planning"]["from_rest"]``; 7: its own map of starts from rest with clear
+#: ground ahead, ``card["planning"]["clear_ahead"]``).
+PROCEDURE_VERSION = 7
 
 
 def datasets_key(datasets) -> list[dict]:

@@ -84,11 +84,11 @@ from ._real import (
     slope_deg,
     turn_prob_at,
 )
-from ._relief import relief_map
+from ._relief import ahead_relief_map, relief_map
 
-__all__ = ["binned_mean", "body_intrusion_m", "cell_poses", "compare_maps", "dataset_agreement",
-           "dataset_costs", "dense_map", "directional_slope", "FeasibilityConfig", "feasible_poses",
-           "load_traversability_map", "local_step_m", "MappingError", "mirrored_turn_map", "oriented_maps",
-           "PAPER_COSTS", "plot_traversability", "real_map", "relief_map", "roughness", "simulate_m2_seconds",
-           "slope_deg", "time_inference", "time_simulation", "time_terrains", "time_training_steps",
-           "training_cost", "TraversabilityMap", "turn_prob_at"]
+__all__ = ["ahead_relief_map", "binned_mean", "body_intrusion_m", "cell_poses", "compare_maps",
+           "dataset_agreement", "dataset_costs", "dense_map", "directional_slope", "FeasibilityConfig",
+           "feasible_poses", "load_traversability_map", "local_step_m", "MappingError", "mirrored_turn_map",
+           "oriented_maps", "PAPER_COSTS", "plot_traversability", "real_map", "relief_map", "roughness",
+           "simulate_m2_seconds", "slope_deg", "time_inference", "time_simulation", "time_terrains",
+           "time_training_steps", "training_cost", "TraversabilityMap", "turn_prob_at"]

@@ -7,7 +7,7 @@ import time
 
 import numpy as np
 
-from ..classify import move_proba
+from ..classify import ahead_region_m, move_proba
 from ..heightmap import Heightmap
 from ..travmap import TraversabilityMap, read_map
 from ._dense import (
@@ -22,7 +22,7 @@ from ._dense import (
 )
 from ._feasible import feasible_poses
 from ._poses import heading_yaws, lattice_yaws
-from ._relief import relief_map
+from ._relief import ahead_relief_map, relief_map
 
 #: Headings of the turnability map: the planner's 8 (every 45 degrees).
 TURN_ORIENTATIONS = 8
@@ -150,11 +150,14 @@ def dense_map(heightmap: Heightmap, model=None, turn_model=None, orientations: i
     turn_oriented = (0.5 * (turn_ccw + turn_cw)).astype(np.float32)
     turn_prob = turn_oriented.mean(axis=0).astype(np.float32)
     planning = (getattr(model, "card", None) or {}).get("planning") or {}
-    smooth, from_rest = planning.get("smooth"), planning.get("from_rest")
-    relief = relief_map(heightmap, x_m, y_m, 0.5 * float(model.patch.side_m))[None] if smooth else None
-    move = move_proba(model, prob, relief).astype(np.float32)
-    move_rest = move_proba(model, prob, relief, from_rest=True).astype(np.float32) if from_rest else None
+    smooth, from_rest, clear = planning.get("smooth"), planning.get("from_rest"), planning.get("clear_ahead")
     robot = getattr(model, "robot_spec", None) or model.robot   # a model of a robot file's robot has its spec
+    relief = relief_map(heightmap, x_m, y_m, 0.5 * float(model.patch.side_m))[None] if smooth else None
+    ahead = (ahead_relief_map(heightmap, x_m, y_m, heading_yaws(k), ahead_region_m(robot))
+             if clear and from_rest else None)
+    move = move_proba(model, prob, relief).astype(np.float32)
+    move_rest = (move_proba(model, prob, relief, from_rest=True, ahead_relief_m=ahead).astype(np.float32)
+                 if from_rest else None)
     pose_ok = np.stack([feasible_poses(heightmap, *np.meshgrid(x_m, y_m), yaw, robot)
                         for yaw in heading_yaws(kt)])
     seconds = time.perf_counter() - t0
@@ -178,7 +181,10 @@ def dense_map(heightmap: Heightmap, model=None, turn_model=None, orientations: i
                           (", its smooth map where the cell's relief (travlib.mapping.relief_map over the "
                            "patch's inscribed disc) is at most the card's relief_max_m" if smooth else "") +
                           ("; move_prob_rest = the same with the card's from_rest map (a move started at "
-                           "rest)" if from_rest else ""))
+                           "rest)" if from_rest else "") +
+                          (", its clear_ahead map where the relief ahead (travlib.mapping.ahead_relief_map "
+                           "over travlib.classify.ahead_region_m at the cell's heading) is at most the "
+                           "card's relief_max_m" if ahead is not None else ""))
                          if planning else "move_prob = prob (the "
                          "model's card has no planning map)",
             "pose_rule_feasible": "pose_ok: travlib.mapping.feasible_poses at the cell centre, robot "

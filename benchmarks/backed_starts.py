@@ -10,8 +10,10 @@ and as many ordinary random ones (:func:`travlib.sim.sample_start_pose`), drives
 plus a margin and labels its first pose as the datasets do (advanced more than ``d`` within ``T``,
 :func:`travlib.sim.labels.traversability_labels`). For both kinds it reports the observed rate
 against the shipped CNN's P and its move probability (planning semantics, with each patch's
-relief): ``move``, the move from rest (the card's ``from_rest`` map, what the planner multiplies
-for a move after a turn in place), and ``move_driving``, the map of a robot that arrives driving;
+relief): ``move``, the move from rest (the card's ``from_rest`` map, or its ``clear_ahead`` map where
+the ground ahead is clear: what the planner multiplies for a move after a turn in place),
+``move_no_ahead`` (the same without the relief ahead), and ``move_driving``, the map of a robot
+that arrives driving;
 their ECE and AUC, and writes ``benchmarks/results/backed_starts.json``::
 
     python benchmarks/backed_starts.py [--terrains 10] [--poses 40] [--workers 2]
@@ -67,9 +69,10 @@ def terrain_starts(args: tuple[int, int, int]) -> list[dict]:
 
 
 def score(rows: list[dict]) -> None:
-    """Add the shipped CNN's ``p``, ``move`` (planning semantics, from rest), ``move_driving`` and
-    ``relief_m`` to each row."""
-    from travlib.classify import move_proba, patch_relief_m, shipped_model
+    """Add the shipped CNN's ``p``, ``move`` (planning semantics, from rest, with the relief ahead),
+    ``move_no_ahead`` (the same without it: the card's ``from_rest`` map alone), ``move_driving``,
+    ``relief_m`` and ``ahead_relief_m`` to each row."""
+    from travlib.classify import ahead_relief_m, move_proba, patch_relief_m, shipped_model
     from travlib.patches import extract_patches
     from travlib.terrain import generate_terrain, terrain_set
 
@@ -80,12 +83,14 @@ def score(rows: list[dict]) -> None:
         for r in mine:
             patch, ok = extract_patches(hm, [r["x_m"]], [r["y_m"]], r["yaw_rad"], model.patch)
             if not ok[0]:
-                r["p"] = r["move"] = r["move_driving"] = r["relief_m"] = float("nan")
+                for key in ("p", "move", "move_no_ahead", "move_driving", "relief_m", "ahead_relief_m"):
+                    r[key] = float("nan")
                 continue
             p = model.predict_proba(patch)
-            relief = patch_relief_m(patch)
-            r["p"], r["relief_m"] = float(p[0]), float(relief[0])
-            r["move"] = float(move_proba(model, p, relief, from_rest=True)[0])
+            relief, ahead = patch_relief_m(patch), ahead_relief_m(patch, model.robot_spec, model.patch)
+            r["p"], r["relief_m"], r["ahead_relief_m"] = float(p[0]), float(relief[0]), float(ahead[0])
+            r["move"] = float(move_proba(model, p, relief, from_rest=True, ahead_relief_m=ahead)[0])
+            r["move_no_ahead"] = float(move_proba(model, p, relief, from_rest=True)[0])
             r["move_driving"] = float(move_proba(model, p, relief)[0])
 
 
@@ -96,7 +101,7 @@ def summarise(rows: list[dict]) -> dict:
 
     y = np.array([r["label"] for r in rows], dtype=bool)
     out = {"starts": len(rows), "observed": round(float(y.mean()), 4) if len(y) else None}
-    for key in ("p", "move", "move_driving"):
+    for key in ("p", "move", "move_no_ahead", "move_driving"):
         v = np.array([r[key] for r in rows], dtype=float)
         ok = np.isfinite(v)
         out[f"mean_{key}"] = round(float(v[ok].mean()), 4)

@@ -181,3 +181,7 @@ def test_starts_from_rest_with_clear_ground_ahead_get_their_own_map():
     few = planning_card(p, y, ["t/a"], relief_m=relief, smooth_relief_m=0.0085, from_rest=rest,
                         ahead_relief_m=np.where(np.arange(n) < 300, ahead, 0.05))
     assert "clear_ahead" not in few and few["from_rest"]["n"] == int(rest.sum())
+    keep = np.flatnonzero(clear)[:70]                               # one block (min_block 50) is enough
+    one = planning_card(p, y, ["t/a"], relief_m=relief, smooth_relief_m=0.0085, from_rest=rest,
+                        ahead_relief_m=np.where(np.isin(np.arange(n), keep), ahead, 0.05))
+    assert one["clear_ahead"]["n"] == 70 and one["from_rest"]["n"] == int(rest.sum()) - 70

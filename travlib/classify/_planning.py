@@ -83,9 +83,10 @@ Card (``card["planning"]``)
     ``relief_max_m``, ``relief_rule``, ``n``, ``positive_fraction``, ``p_min`` (the lowest ``p``
     the smooth map applies to), ``knots_p``, ``knots_q``; ``from_rest`` (when at least ``2 *
     min_block`` first poses of both classes are not smooth): ``population``, ``n``,
-    ``positive_fraction``, ``knots_p``, ``knots_q``, ``ece_after``; ``clear_ahead`` (when at least ``2 *
-    min_block`` of those starts are clear ahead and as many are not): ``population``, ``relief_max_m``,
-    ``relief_rule``, ``n``, ``positive_fraction``, ``p_min``, ``knots_p``, ``knots_q``, ``ece_after``.
+    ``positive_fraction``, ``knots_p``, ``knots_q``, ``ece_after``; ``clear_ahead`` (when at least
+    ``min_block`` of those starts are clear ahead, one block of its map, and ``2 * min_block`` are
+    not): ``population``, ``relief_max_m``, ``relief_rule``, ``n``, ``positive_fraction``, ``p_min``,
+    ``knots_p``, ``knots_q``, ``ece_after``.
     Without ``from_rest`` the main map is fitted on every arrival that is not smooth, starts included
     (cards before training procedure 6); without ``clear_ahead`` every start from rest that is not
     smooth gets the ``from_rest`` map.
@@ -260,9 +261,10 @@ def fit_planning_calibration(p, y, *, min_block: int = 50,
     docstring).
 
     A block of the isotonic fit with fewer than ``min_block`` samples absorbs the next one (the top
-    block joins the one below), so that every knot rests on some data. ``one_class``: samples of a
-    single class are allowed (one block, its Laplace estimate; the smooth stratum, whose arrivals
-    may all succeed).
+    block joins the one below), so that every knot rests on some data: at least ``2 * min_block``
+    samples of both classes. ``one_class``: a relief stratum's map, for which ``min_block`` samples (one
+    block) suffice and a single class is allowed (one block, its Laplace estimate; the smooth stratum,
+    whose arrivals may all succeed).
     """
     from sklearn.isotonic import IsotonicRegression
 
@@ -270,9 +272,11 @@ def fit_planning_calibration(p, y, *, min_block: int = 50,
     y = np.asarray(y, dtype=bool)
     ok = np.isfinite(p)
     p, y = p[ok], y[ok]
-    if len(p) < 2 * min_block or (not one_class and (y.all() or not y.any())):
-        raise ModelError(f"a planning calibration needs at least {2 * min_block} arrival samples of both "
-                         f"classes, got {len(p)} ({int(y.sum())} traversable)")
+    need = min_block if one_class else 2 * min_block
+    if len(p) < need or (not one_class and (y.all() or not y.any())):
+        raise ModelError(f"a planning calibration needs at least {need} arrival samples"
+                         f"{'' if one_class else ' of both classes'}, got {len(p)} "
+                         f"({int(y.sum())} traversable)")
     order = np.argsort(p, kind="stable")
     p, y = p[order], y[order]
     fitted = IsotonicRegression(increasing=True, out_of_bounds="clip").fit_transform(p, y.astype(float))
@@ -341,8 +345,9 @@ def planning_card(p, y, fitted_on, *, relief_m=None, smooth_relief_m: float | No
     arrivals are their run's first pose, :func:`rest_mask`), a ``from_rest`` map when at least ``2 *
     min_block`` of them, of both classes, are not smooth; with their ``ahead_relief_m`` as well
     (:func:`ahead_relief_m`), a ``clear_ahead`` map of the starts from rest, not smooth, whose ground
-    ahead is clear (relief at most ``smooth_relief_m``), when at least ``2 * min_block`` are and as
-    many are not (the ``from_rest`` map is then fitted on those)."""
+    ahead is clear (relief at most ``smooth_relief_m``), when at least ``min_block`` are (one block of
+    its map: a one-class stratum like ``smooth``) and ``2 * min_block`` are not, of both classes (the
+    ``from_rest`` map is then fitted on those)."""
     p = np.asarray(p, dtype=np.float64)
     y = np.asarray(y, dtype=bool)
     smooth = np.zeros(len(p), dtype=bool)
@@ -355,7 +360,7 @@ def planning_card(p, y, fitted_on, *, relief_m=None, smooth_relief_m: float | No
     if ahead_relief_m is not None and smooth_relief_m is not None:
         clear = rest & _below(ahead_relief_m, smooth_relief_m) & np.isfinite(p)
         left = rest & ~clear
-        if clear.sum() < 2 * min_block or left.sum() < 2 * min_block or y[left].all() or not y[left].any():
+        if clear.sum() < min_block or left.sum() < 2 * min_block or y[left].all() or not y[left].any():
             clear[:] = False
     rest &= ~clear
     if rest.sum() < 2 * min_block or y[rest].all() or not y[rest].any():

@@ -75,7 +75,12 @@ def unknown_fill_height(heightmap: Heightmap) -> float:
     return float(np.nanmin(heightmap.heights_m)) - UNKNOWN_DEPTH_M
 
 
-@functools.lru_cache(maxsize=8)  # heightmaps are immutable and hash by identity
+#: Whole-map grids and textures kept per process: a dataset draws each run's terrain from a set of
+#: 30 (a worker holds the set), so fewer re-build them on most runs (54 of 60 turn runs with 4).
+_MAPS_KEPT = 32
+
+
+@functools.lru_cache(maxsize=_MAPS_KEPT)  # heightmaps are immutable and hash by identity
 def ground_texture_m(heightmap: Heightmap, roughness_m: float, length_m: float, seed: int = 0) -> np.ndarray:
     """The fixed sub-resolution texture of ``heightmap`` (``PhysicsConfig.ground_roughness_m``) [m].
 
@@ -150,7 +155,7 @@ def terrain_grid(heightmap: Heightmap, box_m: tuple[float, float, float, float] 
                        spacing_m=k * res, fill_height_m=fill)
 
 
-@functools.lru_cache(maxsize=4)  # heightmaps are immutable and hash by identity
+@functools.lru_cache(maxsize=_MAPS_KEPT)  # heightmaps are immutable and hash by identity
 def _whole_map_grid(heightmap: Heightmap, downsample: int, roughness_m: float, texture_length_m: float,
                     texture_seed: int) -> TerrainGrid:
     """:func:`terrain_grid` of the whole map, built once per map and physics (read-only arrays:

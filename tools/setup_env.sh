@@ -32,6 +32,10 @@ done
 # --no-cache-dir: the wheels come from local folders or PyPI once; a second copy in pip's
 # cache only costs disk.
 pip=("$VENV/bin/python" -m pip --disable-pip-version-check --no-cache-dir)
+# --no-compile: pip would byte-compile every module of every package (half of the install's
+# 2 minutes on 2 cores); Python compiles the ones that are imported, on first import (about
+# 4 s for the book's), and keeps them.
+install=("${pip[@]}" install -q --no-compile)
 # pip's configuration here names local indexes that hold only some packages; hide its notes on the others
 # (pip's output is kept in memory, in $out: a full disk could not hold a log file)
 out=
@@ -47,7 +51,7 @@ die() {
   fi
   exit 1
 }
-if ! out=$("${pip[@]}" install -q --require-hashes --no-deps -r environment.lock 2>&1); then
+if ! out=$("${install[@]}" --require-hashes --no-deps -r environment.lock 2>&1); then
   # Only a missing torch CPU wheel (+cpu) has a fallback: a machine that reaches only PyPI.
   # Install everything else with its hashes, then PyPI's torch release of the same version
   # with its own (CUDA) dependencies; see DEVELOPERS.md.
@@ -56,13 +60,13 @@ if ! out=$("${pip[@]}" install -q --require-hashes --no-deps -r environment.lock
   echo "setup: the locked torch wheel (+cpu) is not available here; falling back to PyPI's torch" >&2
   tmp=$(mktemp)
   awk '/^torch==/{skip=1} skip&&!/\\$/{skip=0; next} !skip' environment.lock > "$tmp"
-  out=$("${pip[@]}" install -q --require-hashes --no-deps -r "$tmp" 2>&1) || { rm -f "$tmp"; die; }
+  out=$("${install[@]}" --require-hashes --no-deps -r "$tmp" 2>&1) || { rm -f "$tmp"; die; }
   rm -f "$tmp"
   torch_pin=$(sed -n 's/^# pypi-fallback: \(torch==[^ ]*\).*/\1/p' environment.lock)
-  out=$("${pip[@]}" install -q "$torch_pin" 2>&1) || die
+  out=$("${install[@]}" "$torch_pin" 2>&1) || die
 fi
 quiet
 exec 2> >(grep -v --line-buffered "is ignored: it is neither a file nor a directory" >&2)
-"${pip[@]}" install -q --no-deps --no-build-isolation -e .
+"${install[@]}" --no-deps --no-build-isolation -e .
 "${pip[@]}" check
 echo "$want" > "$stamp"

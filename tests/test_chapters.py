@@ -39,7 +39,7 @@ def test_toc_files_exist():
 
 @pytest.mark.chapters
 @pytest.mark.parametrize("chapter", CHAPTERS, ids=[p.stem for p in CHAPTERS])
-def test_chapter_executes(chapter, monkeypatch):
+def test_chapter_executes(chapter, monkeypatch, record_property):
     import jupytext
     from nbclient import NotebookClient
 
@@ -50,8 +50,7 @@ def test_chapter_executes(chapter, monkeypatch):
     start = time.perf_counter()
     NotebookClient(nb, timeout=600, kernel_name="python3",
                    resources={"metadata": {"path": str(chapter.parent)}}).execute()
-    elapsed = time.perf_counter() - start
+    record_property("elapsed_s", round(time.perf_counter() - start, 1))  # speed targets live in benchmarks/
     outputs = "".join(o.get("text", "") for c in nb.cells if c.cell_type == "code"
                       for o in c.get("outputs", []))
     assert "smoke" in outputs, "a chapter must print the profile it runs"
-    assert elapsed < 120, f"{chapter.name} took {elapsed:.0f} s in the smoke profile"

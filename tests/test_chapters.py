@@ -31,6 +31,23 @@ def _is_notebook(path: Path) -> bool:
 CHAPTERS = [p for p in _toc_files() if _is_notebook(p)]
 
 
+def execute_chapter(chapter: Path):
+    """Execute ``chapter`` with nbclient in its own folder (as Jupyter Book does) in the calling
+    process's environment: ``(executed notebook, wall seconds, text of its code cells' outputs)``.
+    ``benchmarks/smoke_chapters.py`` times the chapters with it."""
+    import jupytext
+    from nbclient import NotebookClient
+
+    nb = jupytext.read(chapter)
+    start = time.perf_counter()
+    NotebookClient(nb, timeout=600, kernel_name="python3",
+                   resources={"metadata": {"path": str(chapter.parent)}}).execute()
+    elapsed_s = time.perf_counter() - start
+    outputs = "".join(o.get("text", "") for c in nb.cells if c.cell_type == "code"
+                      for o in c.get("outputs", []))
+    return nb, elapsed_s, outputs
+
+
 def test_toc_files_exist():
     assert CHAPTERS, "no notebook chapters in _toc.yml"
     for p in _toc_files():
@@ -40,17 +57,11 @@ def test_toc_files_exist():
 @pytest.mark.chapters
 @pytest.mark.parametrize("chapter", CHAPTERS, ids=[p.stem for p in CHAPTERS])
 def test_chapter_executes(chapter, monkeypatch, record_property):
-    import jupytext
-    from nbclient import NotebookClient
-
     monkeypatch.setenv("TRAVLIB_PROFILE", "smoke")
     monkeypatch.setenv("MPLBACKEND", "Agg")
     monkeypatch.setenv("PYTHONWARNINGS", os.environ.get("PYTHONWARNINGS", ""))
-    nb = jupytext.read(chapter)
-    start = time.perf_counter()
-    NotebookClient(nb, timeout=600, kernel_name="python3",
-                   resources={"metadata": {"path": str(chapter.parent)}}).execute()
-    record_property("elapsed_s", round(time.perf_counter() - start, 1))  # speed targets live in benchmarks/
-    outputs = "".join(o.get("text", "") for c in nb.cells if c.cell_type == "code"
-                      for o in c.get("outputs", []))
+    _, elapsed_s, outputs = execute_chapter(chapter)
+    # The 120 s a smoke chapter may take is judged by benchmarks/smoke_chapters.py, alone on the
+    # machine; here two test processes share the cores.
+    record_property("elapsed_s", round(elapsed_s, 1))
     assert "smoke" in outputs, "a chapter must print the profile it runs"

@@ -60,10 +60,10 @@ def main(argv=None) -> int:
         "target_s": TARGET_S,
         "target_met": bool(max(seconds.values()) < TARGET_S),
     }
-    text = json.dumps(result, indent=1)
-    print(text)
+    print(f"slowest {result['slowest']} {seconds[result['slowest']]} s (target {TARGET_S:g} s), "
+          f"all {result['total_s']} s")
     if args.json:
-        Path(args.json).write_text(text + "\n")
+        Path(args.json).write_text(json.dumps(result, indent=1) + "\n")
     return 0
 
 

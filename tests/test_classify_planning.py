@@ -155,6 +155,43 @@ def test_the_ground_ahead_is_the_robots_footprint_and_one_edge_not_what_lies_beh
     nan = wall_behind.copy()
     nan[30, 35] = np.nan
     assert np.isnan(ahead_relief_m(nan[None], robot)[0])
+    relief, tilt = ahead_relief_m(np.concatenate([patches, nan[None]]), robot, return_tilt=True)
+    assert relief[:-1] == pytest.approx(ahead, abs=1e-12)                      # the same relief
+    assert tilt[:3] == pytest.approx(0.0, abs=1e-9)                            # flat ground ahead
+    assert tilt[3] == pytest.approx(np.degrees(np.arctan(np.hypot(0.2, 0.1))), abs=1e-6)   # the plane's tilt
+    assert np.isnan(tilt[-1])
+
+
+def test_clear_ground_ahead_must_be_gentle_and_then_holds_at_every_p():
+    from travlib.classify._planning import AHEAD_TILT_MAX_DEG
+
+    rng = np.random.default_rng(4)
+    n = 8000
+    p = rng.uniform(0.0, 1.0, n)
+    rest = rng.random(n) < 0.2
+    relief = np.full(n, 0.05)
+    ahead = np.where(rng.random(n) < 0.3, 0.002, 0.05)
+    tilt = np.where(rng.random(n) < 0.7, 3.0, 20.0)
+    gentle = rest & (ahead < 0.01) & (tilt <= AHEAD_TILT_MAX_DEG)
+    # clear and gentle: the robot drives off whatever P; clear and steep: P matters, as it does off the clear
+    y = np.where(gentle, rng.random(n) < 0.99, rng.random(n) < np.where(rest, 0.8 * p, p))
+    card = planning_card(p, y, ["t/a"], relief_m=relief, smooth_relief_m=0.0085, from_rest=rest,
+                         ahead_relief_m=ahead, ahead_tilt_deg=tilt)
+    ca = card["clear_ahead"]
+    assert ca["n"] == int(gentle.sum()) and card["from_rest"]["n"] == int((rest & ~gentle).sum())
+    assert ca["tilt_max_deg"] == AHEAD_TILT_MAX_DEG and ca["p_min"] == 0.0
+    assert ca["p_min_fitted"] == pytest.approx(p[gentle].min()) and "gentle" in ca["population"]
+    args = dict(from_rest=True, ahead_relief_m=[0.002, 0.002, 0.002])
+    q = apply_planning_calibration(card, [0.01, 0.01, 0.6], [0.05] * 3, ahead_tilt_deg=[3.0, 20.0, np.nan],
+                                   **args)
+    assert q[0] > 0.97                                   # a wall behind, P 0.01: clear, gentle ground ahead
+    rest_map = apply_planning_calibration(card, [0.01, 0.6], [0.05] * 2, from_rest=True)
+    assert q[1:] == pytest.approx(rest_map)              # steep, or tilt unknown: the from_rest map
+    assert apply_planning_calibration(card, [0.01], [0.05], **{**args, "ahead_relief_m": [0.002]}) == \
+        pytest.approx(rest_map[0])                       # no tilt given: a tilt card's stratum does not apply
+    old = planning_card(p, y, ["t/a"], relief_m=relief, smooth_relief_m=0.0085, from_rest=rest,
+                        ahead_relief_m=ahead)            # a card of procedure 7: no tilt, p_min as fitted
+    assert "tilt_max_deg" not in old["clear_ahead"] and old["clear_ahead"]["p_min"] > 0.0
 
 
 def test_starts_from_rest_with_clear_ground_ahead_get_their_own_map():

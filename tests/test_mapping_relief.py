@@ -60,22 +60,28 @@ def test_ahead_relief_map_matches_the_patches_relief_ahead_at_every_heading():
     x_m = np.arange(0.9, 3.5, 0.29)
     y_m = np.arange(0.9, 3.5, 0.31)
     yaws = np.array([0.0, 0.7, np.pi / 2, np.pi, np.pi + 0.7])
-    got = ahead_relief_map(hm, x_m, y_m, yaws, region)
-    assert got.shape == (len(yaws), len(y_m), len(x_m))
+    got, tilt = ahead_relief_map(hm, x_m, y_m, yaws, region, return_tilt=True)
+    assert got.shape == tilt.shape == (len(yaws), len(y_m), len(x_m))
+    assert ahead_relief_map(hm, x_m, y_m, yaws, region) == pytest.approx(got, nan_ok=True)
     X, Y = np.meshgrid(x_m, y_m)
     for k, yaw in enumerate(yaws):
         # the map takes the rectangle's centre at the pixel that holds it: put the patch's robot there
         cx = (np.floor((X + centre * np.cos(yaw)) / res) + 0.5) * res - centre * np.cos(yaw)
         cy = (np.floor((Y + centre * np.sin(yaw)) / res) + 0.5) * res - centre * np.sin(yaw)
         patches, ok = extract_patches(hm, cx.ravel(), cy.ravel(), yaw, PatchConfig())
-        want = np.full(cx.size, np.nan)
-        want[ok] = ahead_relief_m(patches[ok], "p3at")
-        want = want.reshape(X.shape)
+        want, want_tilt = np.full(cx.size, np.nan), np.full(cx.size, np.nan)
+        want[ok], want_tilt[ok] = ahead_relief_m(patches[ok], "p3at", return_tilt=True)
+        want, want_tilt = want.reshape(X.shape), want_tilt.reshape(X.shape)
         known = np.isfinite(want)
         assert known.sum() >= 40
         # the rectangles rasterise apart (map pixels against patch pixels): 1.5 mm near the smooth
         # threshold (8.5 mm for the P3-AT), 15 % on a rail at the rectangle's edge
         assert got[k][known] == pytest.approx(want[known], rel=0.15, abs=1.5e-3)
+        # the plane's tilt: about 10 degrees here (0.15 and -0.1 m/m), within a quarter degree, 5 % where
+        # the rail at the rectangle's edge rasterises apart
+        assert tilt[k][known] == pytest.approx(want_tilt[known], rel=0.05, abs=0.25)
+        assert np.median(np.abs(tilt[k][known] - want_tilt[known])) < 0.05
+        assert np.isnan(tilt[k][~np.isfinite(got[k])]).all()
     assert np.nanmax(got) > 0.01 and np.nanmin(got) < 0.005
     edge = ahead_relief_map(hm, np.array([0.1]), np.array([2.0]), np.array([np.pi]), region)
     assert np.isnan(edge).all()                                               # the rectangle leaves the map

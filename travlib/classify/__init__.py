@@ -20,7 +20,7 @@ Planning semantics
     be in: driving, or at rest after a turn), :func:`patch_relief_m` and :func:`smooth_relief_m` (smooth
     patches get their own map), :func:`rest_mask` (a run's first pose: starts from rest get their own
     map too), :func:`ahead_relief_m` and :func:`ahead_region_m` (starts from rest whose ground ahead is
-    clear get theirs), see :mod:`travlib.classify._planning`.
+    clear, and gentle: :data:`AHEAD_TILT_MAX_DEG`, get theirs), see :mod:`travlib.classify._planning`.
 Data
     :class:`SplitConfig`, :func:`make_split` (balance, validation held out by terrain or
     run), :func:`resolve_dataset`.
@@ -71,7 +71,7 @@ _EXPORTS = {
     "._files": ("MODEL_KINDS", "SHIPPED_FILES", "load_model", "make_model", "model_class", "save_model",
                 "shipped_file", "shipped_model", "shipped_model_path", "shipped_robots"),
     "._net": ("TraversabilityNet",),
-    "._planning": ("ahead_region_m", "ahead_relief_m", "apply_planning_calibration", "arrival_flags",
+    "._planning": ("AHEAD_TILT_MAX_DEG", "ahead_region_m", "ahead_relief_m", "apply_planning_calibration", "arrival_flags",
                    "arrival_mask", "dataset_arrivals", "fit_planning", "move_proba", "patch_relief_m",
                    "rest_mask", "smooth_relief_m"),
     "._plot": ("plot_bars_test", "plot_patch_gallery", "plot_reliability", "plot_roc",

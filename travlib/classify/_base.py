@@ -219,14 +219,14 @@ class Model:
         :func:`travlib.classify.move_proba`): :meth:`predict_proba` mapped by the card's ``planning``
         entry, smooth patches (:func:`travlib.classify.patch_relief_m`) by its smooth map, moves started
         at rest (``from_rest``, bool or per patch) by its ``from_rest`` map, and those whose ground ahead
-        is clear (:func:`travlib.classify.ahead_relief_m`) by its ``clear_ahead`` map."""
+        is clear (and gentle: :func:`travlib.classify.ahead_relief_m`) by its ``clear_ahead`` map."""
         from ._planning import ahead_relief_m, move_proba, patch_relief_m
 
         planning = (self.card or {}).get("planning") or {}
-        ahead = (ahead_relief_m(patches, self.robot_spec, self.patch)
-                 if planning.get("clear_ahead") and np.any(from_rest) else None)
+        ahead, tilt = ((ahead_relief_m(patches, self.robot_spec, self.patch, return_tilt=True))
+                       if planning.get("clear_ahead") and np.any(from_rest) else (None, None))
         return move_proba(self, self.predict_proba(patches, batch_size), patch_relief_m(patches),
-                          from_rest=from_rest, ahead_relief_m=ahead)
+                          from_rest=from_rest, ahead_relief_m=ahead, ahead_tilt_deg=tilt)
 
     def _make_card(self, split, metrics: dict, calibration: dict | None = None, history=None,
                    wall_s: float | None = None) -> dict:

@@ -70,10 +70,21 @@ Clear ground ahead of a start from rest (:func:`ahead_relief_m`, ``card["plannin
     test's inset), and its *relief ahead* the RMS deviation of those heights from their plane. A
     start from rest whose disc is not smooth but whose ground ahead is (relief ahead at most the
     smooth threshold) gets its own monotone map, fitted on the held-out runs' first poses of that
-    kind (``p`` still matters: a steep plane); the other starts from rest keep the ``from_rest`` map,
-    now fitted on them alone. Whether a pose's body fits there at all is
-    :func:`travlib.mapping.feasible_poses`, not this map. A map of the relief ahead is
-    :func:`travlib.mapping.ahead_relief_map` (one rectangle per heading).
+    kind; the other starts from rest keep the ``from_rest`` map, now fitted on them alone. Whether a
+    pose's body fits there at all is :func:`travlib.mapping.feasible_poses`, not this map. A map of the
+    relief ahead is :func:`travlib.mapping.ahead_relief_map` (one rectangle per heading).
+
+    A plane may be steep, and there ``p`` matters: of the clear-ahead starts the shipped CNN rates below
+    0.6 on the synthetic evaluation terrains, those on planes tilted 11 to 27 degrees drove off 3 times
+    in 11. Clear ground ahead is therefore also *gentle* (cards from training procedure 8): the plane
+    of the ground ahead tilted at most :data:`AHEAD_TILT_MAX_DEG` (10 degrees). On clear, gentle ground
+    ahead what is left of the patch lies behind or beside the robot, which a move from rest does not
+    drive over: the network's low ``p`` there is the obstacle behind (a wall against the rear), not a
+    reason to fail, and the ``clear_ahead`` map applies at every ``p`` (its ``p_min`` is 0; the smooth
+    stratum keeps its ``p_min``: a smooth disc says nothing of the tilt). Measured on the synthetic
+    evaluation terrains, never fitted on (``benchmarks/backed_starts.py``): 325 starts from rest, backed
+    against an obstacle or random, clear and gentle ahead: 98.5 % drove off, 11 of the 12 the CNN rates
+    below 0.6; clear but steeper: 44, 79.5 %.
 
 Card (``card["planning"]``)
     ``method``, ``population``, ``label``, ``n`` (arrival samples), ``positive_fraction``,
@@ -86,7 +97,8 @@ Card (``card["planning"]``)
     ``positive_fraction``, ``knots_p``, ``knots_q``, ``ece_after``; ``clear_ahead`` (when at least
     ``min_block`` of those starts are clear ahead, one block of its map, and ``2 * min_block`` are
     not): ``population``, ``relief_max_m``, ``relief_rule``, ``n``, ``positive_fraction``, ``p_min``,
-    ``knots_p``, ``knots_q``, ``ece_after``.
+    ``knots_p``, ``knots_q``, ``ece_after``, and from training procedure 8 ``tilt_max_deg``,
+    ``tilt_rule`` and ``p_min_fitted`` (``p_min`` is then 0).
     Without ``from_rest`` the main map is fitted on every arrival that is not smooth, starts included
     (cards before training procedure 6); without ``clear_ahead`` every start from rest that is not
     smooth gets the ``from_rest`` map.
@@ -99,8 +111,8 @@ import numpy as np
 from ..errors import ModelError
 from ..metrics import expected_calibration_error
 
-__all__ = ["AHEAD_INSET_M", "PLANNING_METHOD", "SMOOTH_RELIEF_WHEEL_FRACTION", "ahead_mask", "ahead_region_m",
-           "ahead_relief_m", "apply_planning_calibration", "arrival_flags",
+__all__ = ["AHEAD_INSET_M", "AHEAD_TILT_MAX_DEG", "PLANNING_METHOD", "SMOOTH_RELIEF_WHEEL_FRACTION",
+           "ahead_mask", "ahead_region_m", "ahead_relief_m", "apply_planning_calibration", "arrival_flags",
            "arrival_mask", "dataset_arrivals", "fit_planning", "fit_planning_calibration", "move_proba",
            "patch_relief_m", "planning_card", "rest_mask", "smooth_relief_m"]
 
@@ -109,7 +121,7 @@ PLANNING_METHOD = ("isotonic regression of the label of arrival samples (moving 
                    "estimate per block; linear between knots; smooth patches (relief at most a tenth of the "
                    "wheel radius) mapped on their own; starts from rest (a run's first pose) mapped on "
                    "their own, those with clear ground ahead (relief over the footprint and one edge ahead "
-                   "at most the same) apart")
+                   "at most the same, its plane gentle) apart")
 
 #: A patch is smooth when its relief (:func:`patch_relief_m`) is at most this fraction of the robot's wheel
 #: radius (module docstring).
@@ -119,6 +131,12 @@ SMOOTH_RELIEF_WHEEL_FRACTION = 0.1
 #: sides [m]: terrain touching its faces (a wall against its rear) is not ground it drives over; the
 #: belly's inset of :class:`travlib.mapping.FeasibilityConfig`.
 AHEAD_INSET_M = 0.03
+
+#: The ground ahead of a start from rest is *gentle* when the plane fitted to it (:func:`ahead_relief_m`
+#: with ``return_tilt``) is tilted at most this much [deg]: a robot at rest leaves clear, gentle ground
+#: whatever lies behind or beside it (module docstring, "Starts from rest"), so the ``clear_ahead`` map
+#: applies there at every ``p``.
+AHEAD_TILT_MAX_DEG = 10.0
 
 
 def smooth_relief_m(robot=None) -> float:
@@ -132,13 +150,13 @@ def smooth_relief_m(robot=None) -> float:
     return SMOOTH_RELIEF_WHEEL_FRACTION * float(robot.wheel_radius_m)
 
 
-def _plane_projection(mask: np.ndarray) -> np.ndarray:
-    """The projection onto planes over the pixels of ``mask`` (a patch-shaped bool array), in their order."""
+def _plane_design(mask: np.ndarray) -> np.ndarray:
+    """``(n, 3)`` design of planes ``a + b u + c v`` over the pixels of ``mask`` (a patch-shaped bool array),
+    in their order; ``u``, ``v`` in pixels from the patch's centre."""
     u = np.arange(mask.shape[1]) - (mask.shape[1] - 1) / 2.0
     v = np.arange(mask.shape[0]) - (mask.shape[0] - 1) / 2.0
     uu, vv = np.meshgrid(u, v)
-    design = np.stack([np.ones(int(mask.sum())), uu[mask], vv[mask]], axis=1)
-    return design @ np.linalg.pinv(design)
+    return np.stack([np.ones(int(mask.sum())), uu[mask], vv[mask]], axis=1)
 
 
 def _disc_mask(side_px: int) -> np.ndarray:
@@ -148,20 +166,29 @@ def _disc_mask(side_px: int) -> np.ndarray:
     return uu ** 2 + vv ** 2 <= (side_px / 2.0) ** 2
 
 
-def _masked_relief_m(patches, mask: np.ndarray, batch: int) -> np.ndarray:
+def _masked_relief_m(patches, mask: np.ndarray, batch: int, pixel_m: float | None = None):
     """RMS deviation of each patch's heights under ``mask`` from their least-squares plane [m]; NaN where
-    the mask holds an unknown height."""
+    the mask holds an unknown height. With ``pixel_m`` (the patch's pixel side [m]) the pair ``(relief,
+    tilt_deg)``, ``tilt_deg`` the plane's angle to the horizontal [deg]."""
     patches = np.asarray(patches)
     if patches.ndim != 3 or patches.shape[1:] != mask.shape:
         raise ModelError(f"patches must be (n, {mask.shape[0]}, {mask.shape[1]}), got shape {patches.shape}")
-    proj = _plane_projection(mask)
+    design = _plane_design(mask)
+    pinv = np.linalg.pinv(design)
+    proj = design @ pinv                     # the projection onto planes
+    # the plane's slopes along u and v [m/m]: rows 1 and 2 of the pseudo-inverse, per metre
+    slope_rows = None if pixel_m is None else pinv[1:] / float(pixel_m)
     out = np.empty(len(patches))
+    tilt = np.empty(len(patches))
     for a in range(0, len(patches), batch):
         h = patches[a:a + batch][:, mask].astype(np.float64)
         h -= h.mean(axis=1, keepdims=True)  # NaN stays NaN: an unknown height makes the relief unknown
         res = h - h @ proj.T
         out[a:a + batch] = np.sqrt(np.mean(res * res, axis=1))
-    return out
+        if slope_rows is not None:
+            slope = h @ slope_rows.T
+            tilt[a:a + batch] = np.degrees(np.arctan(np.hypot(slope[:, 0], slope[:, 1])))
+    return out if slope_rows is None else (out, tilt)
 
 
 def patch_relief_m(patches, *, batch: int = 8192) -> np.ndarray:
@@ -202,18 +229,21 @@ def ahead_mask(patch, region_m: tuple[float, float, float]) -> np.ndarray:
     return (uu >= rear) & (uu <= front) & (np.abs(vv) <= half_width)
 
 
-def ahead_relief_m(patches, robot=None, patch=None, *, batch: int = 8192) -> np.ndarray:
+def ahead_relief_m(patches, robot=None, patch=None, *, batch: int = 8192, return_tilt: bool = False):
     """Relief ahead of each patch's robot [m]: the RMS deviation from their least-squares plane of the
     heights of the patch's pixels in :func:`ahead_region_m` (module docstring, "Starts from rest");
     NaN where one is unknown. ``patch``: the patches' :class:`~travlib.patches.PatchConfig` (default: the
-    robot's)."""
+    robot's). With ``return_tilt``: the pair ``(relief_m, tilt_deg)``, ``tilt_deg`` the angle of that
+    plane to the horizontal [deg] (the ground ahead of a start is gentle when it is at most
+    :data:`AHEAD_TILT_MAX_DEG`)."""
     from ..patches import PatchConfig
     from ..sim import RunConfig
     from ..sim.robots import get_robot
 
     robot = robot if hasattr(robot, "length_m") else get_robot(robot or RunConfig.robot)
     patch = patch or PatchConfig.for_robot(robot)
-    return _masked_relief_m(patches, ahead_mask(patch, ahead_region_m(robot)), batch)
+    return _masked_relief_m(patches, ahead_mask(patch, ahead_region_m(robot)), batch,
+                            float(patch.pixel_m) if return_tilt else None)
 
 
 def arrival_mask(samples, horizon_s: float, threshold_m: float, sample_rate_hz: float) -> np.ndarray:
@@ -296,7 +326,7 @@ def fit_planning_calibration(p, y, *, min_block: int = 50,
 
 
 def apply_planning_calibration(planning: dict, p, relief_m=None, *, from_rest=False,
-                               ahead_relief_m=None) -> np.ndarray:
+                               ahead_relief_m=None, ahead_tilt_deg=None) -> np.ndarray:
     """The move probability of calibrated P ``p`` by a card's ``planning`` entry (NaN stays NaN).
 
     ``relief_m`` (broadcast against ``p``; :func:`patch_relief_m`): where the entry has a ``smooth``
@@ -307,7 +337,9 @@ def apply_planning_calibration(planning: dict, p, relief_m=None, *, from_rest=Fa
     entry has a ``from_rest`` map it replaces the main one there (the smooth map still wins).
     ``ahead_relief_m`` (broadcast against ``p``; :func:`ahead_relief_m`): where the entry has a
     ``clear_ahead`` map, moves from rest whose ground ahead is clear (relief at most its
-    ``relief_max_m``, ``p`` at least its ``p_min``) use it (the smooth map still wins).
+    ``relief_max_m``, ``p`` at least its ``p_min``) use it (the smooth map still wins); when the map has a
+    ``tilt_max_deg`` (cards from training procedure 8) the plane ahead must be tilted at most that much
+    as well (``ahead_tilt_deg``, broadcast against ``p``; without it the map does not apply).
     """
     p = np.asarray(p, dtype=np.float64)
     out = _knots(planning, p)
@@ -317,6 +349,9 @@ def apply_planning_calibration(planning: dict, p, relief_m=None, *, from_rest=Fa
     clear = planning.get("clear_ahead")
     if clear and ahead_relief_m is not None and np.any(from_rest):
         use = np.broadcast_to(np.asarray(from_rest, dtype=bool), p.shape) & _stratum(clear, p, ahead_relief_m)
+        if "tilt_max_deg" in clear:
+            use = use & (_below(ahead_tilt_deg, float(clear["tilt_max_deg"])) if ahead_tilt_deg is not None
+                         else False)
         out = np.where(use, _knots(clear, p), out)
     smooth = planning.get("smooth")
     if smooth and relief_m is not None:
@@ -338,7 +373,7 @@ def _stratum(entry: dict, p: np.ndarray, relief_m) -> np.ndarray:
 
 
 def planning_card(p, y, fitted_on, *, relief_m=None, smooth_relief_m: float | None = None,
-                  from_rest=None, ahead_relief_m=None, min_block: int = 50) -> dict:
+                  from_rest=None, ahead_relief_m=None, ahead_tilt_deg=None, min_block: int = 50) -> dict:
     """The card's ``planning`` entry (module docstring) fitted on the calibrated ``p`` and labels ``y`` of
     arrival samples; with their ``relief_m`` and the robot's ``smooth_relief_m`` (:func:`smooth_relief_m`),
     a ``smooth`` map when at least ``2 * min_block`` samples are smooth; with ``from_rest`` (bool: which
@@ -347,7 +382,9 @@ def planning_card(p, y, fitted_on, *, relief_m=None, smooth_relief_m: float | No
     (:func:`ahead_relief_m`), a ``clear_ahead`` map of the starts from rest, not smooth, whose ground
     ahead is clear (relief at most ``smooth_relief_m``), when at least ``min_block`` are (one block of
     its map: a one-class stratum like ``smooth``) and ``2 * min_block`` are not, of both classes (the
-    ``from_rest`` map is then fitted on those)."""
+    ``from_rest`` map is then fitted on those). With their ``ahead_tilt_deg`` too, clear ground ahead must
+    also be gentle (tilted at most :data:`AHEAD_TILT_MAX_DEG`), and the map applies at every ``p``
+    (``p_min`` 0; the lowest ``p`` it was fitted on is ``p_min_fitted``)."""
     p = np.asarray(p, dtype=np.float64)
     y = np.asarray(y, dtype=bool)
     smooth = np.zeros(len(p), dtype=bool)
@@ -359,6 +396,8 @@ def planning_card(p, y, fitted_on, *, relief_m=None, smooth_relief_m: float | No
     clear = np.zeros(len(p), dtype=bool)
     if ahead_relief_m is not None and smooth_relief_m is not None:
         clear = rest & _below(ahead_relief_m, smooth_relief_m) & np.isfinite(p)
+        if ahead_tilt_deg is not None:
+            clear &= _below(ahead_tilt_deg, AHEAD_TILT_MAX_DEG)
         left = rest & ~clear
         if clear.sum() < min_block or left.sum() < 2 * min_block or y[left].all() or not y[left].any():
             clear[:] = False
@@ -383,8 +422,9 @@ def planning_card(p, y, fitted_on, *, relief_m=None, smooth_relief_m: float | No
                               "n": int(rest.sum()), "positive_fraction": float(y[rest].mean()),
                               "knots_p": [float(v) for v in rp], "knots_q": [float(v) for v in rq]}
     if clear.any():
+        gentle = ahead_tilt_deg is not None
         entry["clear_ahead"] = {"population": "first pose of each held-out run (at rest), not smooth, "
-                                              "clear ahead",
+                                              "clear ahead" + (" and gentle" if gentle else ""),
                                 "relief_max_m": float(smooth_relief_m),
                                 "relief_rule": "RMS deviation from its plane of the ground from the "
                                                "robot's rear to one planning edge past its front, "
@@ -392,7 +432,14 @@ def planning_card(p, y, fitted_on, *, relief_m=None, smooth_relief_m: float | No
                                                "(ahead_region_m), at most "
                                                f"{SMOOTH_RELIEF_WHEEL_FRACTION:g} x the wheel radius",
                                 **_stratum_entry(p[clear], y[clear], min_block)}
-    q = apply_planning_calibration(entry, p, relief_m, from_rest=rest | clear, ahead_relief_m=ahead_relief_m)
+        if gentle:
+            entry["clear_ahead"].update(
+                tilt_max_deg=AHEAD_TILT_MAX_DEG, p_min_fitted=entry["clear_ahead"]["p_min"], p_min=0.0,
+                tilt_rule=f"the plane of that ground tilted at most {AHEAD_TILT_MAX_DEG:g} degrees; the map "
+                          "applies at every P (what lies behind or beside a robot at rest on clear, gentle "
+                          "ground does not stop it)")
+    q = apply_planning_calibration(entry, p, relief_m, from_rest=rest | clear, ahead_relief_m=ahead_relief_m,
+                                   ahead_tilt_deg=ahead_tilt_deg)
     entry["ece_before"] = float(expected_calibration_error(y, p))
     entry["ece_after"] = float(expected_calibration_error(y, q))
     for name, where in (("from_rest", rest), ("clear_ahead", clear)):
@@ -469,24 +516,27 @@ def fit_planning(model, split, *, progress: bool = False) -> dict | None:
     if len(sel) < 100 or y.all() or not y.any():
         return None
     robot = getattr(model, "robot_spec", None)
-    p, relief, ahead = [], [], []
+    p, relief, ahead, tilt = [], [], [], []
     for a in range(0, len(sel), 8192):
         x = nat.patches(sel[a:a + 8192])
         p.append(model.predict_proba(x))
         relief.append(patch_relief_m(x))
-        ahead.append(ahead_relief_m(x, robot, getattr(model, "patch", None)))
+        r, t = ahead_relief_m(x, robot, getattr(model, "patch", None), return_tilt=True)
+        ahead.append(r)
+        tilt.append(t)
     return planning_card(np.concatenate(p), y, split.val_groups, relief_m=np.concatenate(relief),
                          smooth_relief_m=smooth_relief_m(robot), from_rest=first[sel],
-                         ahead_relief_m=np.concatenate(ahead))
+                         ahead_relief_m=np.concatenate(ahead), ahead_tilt_deg=np.concatenate(tilt))
 
 
-def move_proba(model, p, relief_m=None, *, from_rest=False, ahead_relief_m=None) -> np.ndarray:
+def move_proba(model, p, relief_m=None, *, from_rest=False, ahead_relief_m=None,
+               ahead_tilt_deg=None) -> np.ndarray:
     """The move probability (planning semantics) of calibrated P ``p`` of ``model`` (with the patches'
-    ``relief_m`` when known, and for moves started at rest with ``from_rest`` and the relief ahead
-    ``ahead_relief_m`` when known: :func:`apply_planning_calibration`); ``p`` itself for a model whose
-    card has no ``planning`` entry."""
+    ``relief_m`` when known, and for moves started at rest with ``from_rest`` and the relief and tilt
+    ahead, ``ahead_relief_m`` and ``ahead_tilt_deg``, when known: :func:`apply_planning_calibration`);
+    ``p`` itself for a model whose card has no ``planning`` entry."""
     planning = (getattr(model, "card", None) or {}).get("planning")
     if not planning:
         return np.asarray(p, dtype=np.float64)
     return apply_planning_calibration(planning, p, relief_m, from_rest=from_rest,
-                                      ahead_relief_m=ahead_relief_m)
+                                      ahead_relief_m=ahead_relief_m, ahead_tilt_deg=ahead_tilt_deg)

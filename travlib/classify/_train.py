@@ -24,8 +24,9 @@ MODEL_FILE = "model.npz"
 #: traversability models in ``card["planning"]``, turn patches in the frame of a counter-clockwise turn;
 #: 5: the planning map's own map of smooth patches, ``card["planning"]["smooth"]``; 6: its own map of
 #: starts from rest, ``card["planning"]["from_rest"]``; 7: its own map of starts from rest with clear
-#: ground ahead, ``card["planning"]["clear_ahead"]``).
-PROCEDURE_VERSION = 7
+#: ground ahead, ``card["planning"]["clear_ahead"]``; 8: that ground gentle too, its plane tilted at most
+#: ``AHEAD_TILT_MAX_DEG``, and the map then applies at every P).
+PROCEDURE_VERSION = 8
 
 
 def datasets_key(datasets) -> list[dict]:

@@ -153,11 +153,11 @@ def dense_map(heightmap: Heightmap, model=None, turn_model=None, orientations: i
     smooth, from_rest, clear = planning.get("smooth"), planning.get("from_rest"), planning.get("clear_ahead")
     robot = getattr(model, "robot_spec", None) or model.robot   # a model of a robot file's robot has its spec
     relief = relief_map(heightmap, x_m, y_m, 0.5 * float(model.patch.side_m))[None] if smooth else None
-    ahead = (ahead_relief_map(heightmap, x_m, y_m, heading_yaws(k), ahead_region_m(robot))
-             if clear and from_rest else None)
+    ahead, tilt = (ahead_relief_map(heightmap, x_m, y_m, heading_yaws(k), ahead_region_m(robot),
+                                    return_tilt=True) if clear and from_rest else (None, None))
     move = move_proba(model, prob, relief).astype(np.float32)
-    move_rest = (move_proba(model, prob, relief, from_rest=True, ahead_relief_m=ahead).astype(np.float32)
-                 if from_rest else None)
+    move_rest = (move_proba(model, prob, relief, from_rest=True, ahead_relief_m=ahead,
+                            ahead_tilt_deg=tilt).astype(np.float32) if from_rest else None)
     pose_ok = np.stack([feasible_poses(heightmap, *np.meshgrid(x_m, y_m), yaw, robot)
                         for yaw in heading_yaws(kt)])
     seconds = time.perf_counter() - t0
@@ -184,7 +184,9 @@ def dense_map(heightmap: Heightmap, model=None, turn_model=None, orientations: i
                            "rest)" if from_rest else "") +
                           (", its clear_ahead map where the relief ahead (travlib.mapping.ahead_relief_map "
                            "over travlib.classify.ahead_region_m at the cell's heading) is at most the "
-                           "card's relief_max_m" if ahead is not None else ""))
+                           "card's relief_max_m" + (" and the tilt of its plane at most the card's "
+                                                    "tilt_max_deg" if "tilt_max_deg" in clear else "")
+                           if ahead is not None else ""))
                          if planning else "move_prob = prob (the "
                          "model's card has no planning map)",
             "pose_rule_feasible": "pose_ok: travlib.mapping.feasible_poses at the cell centre, robot "

@@ -16,7 +16,9 @@ sum u v = 0`` and ``sum u^2 = sum v^2 = I``, the plane's residual variance is
 heading, shared by opposite headings (the rectangle about its centre is symmetric under a half turn,
 ``u, v -> -u, -v``, and the residual is quadratic in ``Su, Sv``), sampled at the rectangle's centre.
 The discrete rectangle's offsets need not have ``sum u v = 0``: the plane's residual variance is
-``S2 / n - (S1 / n)^2 - s^T M^-1 s / n`` with ``s = (Su, Sv)`` and ``M`` the offsets' second moments.
+``S2 / n - (S1 / n)^2 - s^T M^-1 s / n`` with ``s = (Su, Sv)`` and ``M`` the offsets' second moments;
+the plane's slopes are ``M^-1 s`` (``return_tilt``: its tilt, the angle of their norm, the same for
+opposite headings).
 """
 
 from __future__ import annotations
@@ -70,10 +72,10 @@ def relief_map(hm: Heightmap, x_m, y_m, radius_m: float) -> np.ndarray:
 
 
 def _rectangle_relief(spectra, shape: list[int], image_shape, k: int, res: float, yaw: float,
-                      half_length: float, half_width: float) -> np.ndarray:
-    """Relief [m] at every map pixel over the rectangle ``|u| <= half_length``, ``|v| <= half_width`` about
-    it, turned by ``yaw`` (module docstring); ``spectra``: the map's ``h``, ``h^2`` and known mask,
-    transformed at ``shape``; ``k``: the kernel's half side [px]."""
+                      half_length: float, half_width: float) -> tuple[np.ndarray, np.ndarray]:
+    """Relief [m] and tilt [deg] of the plane at every map pixel over the rectangle ``|u| <= half_length``,
+    ``|v| <= half_width`` about it, turned by ``yaw`` (module docstring); ``spectra``: the map's ``h``,
+    ``h^2`` and known mask, transformed at ``shape``; ``k``: the kernel's half side [px]."""
     from scipy import fft
 
     d = np.arange(-k, k + 1, dtype=np.float64) * res
@@ -95,16 +97,23 @@ def _rectangle_relief(spectra, shape: list[int], image_shape, k: int, res: float
     su, sv = corr(h_spec, uu), corr(h_spec, vv)
     quad = m_inv[0, 0] * su * su + 2 * m_inv[0, 1] * su * sv + m_inv[1, 1] * sv * sv
     relief = np.sqrt(np.maximum(s2 / n - (s1 / n) ** 2 - quad / n, 0.0))  # FFT rounding: tiny negatives
-    relief[count < n - 0.5] = np.nan
-    return relief
+    slope_u = m_inv[0, 0] * su + m_inv[0, 1] * sv
+    slope_v = m_inv[0, 1] * su + m_inv[1, 1] * sv
+    tilt = np.degrees(np.arctan(np.hypot(slope_u, slope_v)))
+    unknown = count < n - 0.5
+    relief[unknown] = np.nan
+    tilt[unknown] = np.nan
+    return relief, tilt
 
 
-def ahead_relief_map(hm: Heightmap, x_m, y_m, yaws_rad, region_m: tuple[float, float, float]) -> np.ndarray:
+def ahead_relief_map(hm: Heightmap, x_m, y_m, yaws_rad, region_m: tuple[float, float, float], *,
+                     return_tilt: bool = False):
     """``(K, R, C)`` relief ahead [m] at the cells ``(x_m[c], y_m[r])`` for the headings ``yaws_rad``
     ``(K,)``: the RMS deviation from their least-squares plane of the heights whose pixel centres lie in
     the robot-frame rectangle ``region_m = (u_rear, u_front, half_width)``
     (:func:`travlib.classify.ahead_region_m`) of a robot at the cell heading ``yaw`` (module docstring);
-    NaN where it reaches an unknown height or the map's edge.
+    NaN where it reaches an unknown height or the map's edge. With ``return_tilt``: the pair ``(relief_m,
+    tilt_deg)``, ``tilt_deg`` the angle of that plane to the horizontal [deg].
 
     It is :func:`travlib.classify.ahead_relief_m` of the cell's patch, up to resampling (the map's pixels
     against the patch's, the rectangle's centre taken at the map pixel that holds it).
@@ -124,7 +133,8 @@ def ahead_relief_map(hm: Heightmap, x_m, y_m, yaws_rad, region_m: tuple[float, f
     y = np.asarray(y_m, dtype=np.float64)
     yaws = np.asarray(yaws_rad, dtype=np.float64)
     out = np.full((len(yaws), len(y), len(x)), np.nan)
-    by_axis: dict[float, np.ndarray] = {}   # opposite headings share one rectangle
+    tilt = np.full_like(out, np.nan)
+    by_axis: dict[float, tuple[np.ndarray, np.ndarray]] = {}   # opposite headings share one rectangle
     for i, yaw in enumerate(yaws):
         axis = round(float(np.degrees(yaw)) % 180.0, 6) % 180.0
         if axis not in by_axis:
@@ -133,6 +143,7 @@ def ahead_relief_map(hm: Heightmap, x_m, y_m, yaws_rad, region_m: tuple[float, f
         r = np.floor((y + centre * np.sin(yaw)) / res).astype(int)
         c = np.floor((x + centre * np.cos(yaw)) / res).astype(int)
         inside = ((r >= 0) & (r < hm.shape[0]))[:, None] & ((c >= 0) & (c < hm.shape[1]))[None, :]
-        block = by_axis[axis][np.ix_(np.clip(r, 0, hm.shape[0] - 1), np.clip(c, 0, hm.shape[1] - 1))]
-        out[i] = np.where(inside, block, np.nan)
-    return out
+        at = np.ix_(np.clip(r, 0, hm.shape[0] - 1), np.clip(c, 0, hm.shape[1] - 1))
+        out[i] = np.where(inside, by_axis[axis][0][at], np.nan)
+        tilt[i] = np.where(inside, by_axis[axis][1][at], np.nan)
+    return (out, tilt) if return_tilt else out

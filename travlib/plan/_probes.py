@@ -2,8 +2,8 @@
 gap in a wall (issue 18's cases, chapter 8 and ``benchmarks/planning_probes.py``).
 
 :func:`probe_scenes` builds the heightmaps; :func:`planning_probes` maps them with the given (default:
-shipped) models, plans on them and, with ``execute``, drives the flat path in simulation (the
-robot's own arrival is the reference). The figures it returns:
+shipped) models, plans on them and, with ``execute``, drives the flat path and the moves away from the
+wall in simulation (the robot's own arrival and start are the reference). The figures it returns:
 
 ``flat``
     A 7 m straight path on flat ground: its probability (``path_probability``; the product of its
@@ -13,7 +13,9 @@ robot's own arrival is the reference). The figures it returns:
     The robot facing away from a 40 cm wall with its rear ``offset_m`` from it (0, 0.1, 0.3 m):
     ``move_prob`` (driving), ``move_prob_rest`` (starting at rest, as a robot that has just turned
     away from the wall does; ``None`` for a map without it) and ``prob`` of the cell's pose facing
-    away, and whether the pose is feasible.
+    away, and whether the pose is feasible; with ``execute``, ``drove_off``: the simulated robot, started
+    at rest there, advanced more than ``d`` within ``T`` (the label of a run's first pose,
+    :func:`travlib.sim.labels.traversability_labels`).
 ``gap``
     A 40 cm wall with a 1.6 m gap, start and goal on either side: the most probable path's
     probability, its poses and how many of them put the body into the wall
@@ -66,6 +68,22 @@ def _path(tmap, start, goal):
     return g, most_probable_path(g, g.start_node(*start), g.goal_nodes(*goal))
 
 
+def _drives_off(hm: Heightmap, x_m: float, y_m: float, yaw_rad: float, robot) -> bool:
+    """Whether the simulated ``robot`` started at rest at the pose advances more than ``d`` within ``T`` (its
+    label config's), driven for ``T`` plus a second."""
+    from ..sim import RunConfig, simulate_run
+    from ..sim.labels import LabelConfig, traversability_labels
+    from ..sim.robots import get_robot
+    from ..sim.run_config import StartPose
+
+    spec = get_robot(robot)
+    labels = LabelConfig.for_robot(spec)
+    run = simulate_run(hm, StartPose(x_m, y_m, yaw_rad),
+                       replace(RunConfig(robot=spec), max_duration_s=labels.horizon_s + 1.0))
+    _, label = traversability_labels(run.poses, labels, failed=run.end_reason in ("flipped", "fell"))
+    return bool(label[0])
+
+
 def planning_probes(model=None, turn_model=None, *, execute: bool = True, orientations: int = 32) -> dict:
     """Map the probe scenes and plan on them (module docstring); returns the figures as a dict."""
     from ..mapping import body_intrusion_m, dense_map
@@ -107,6 +125,8 @@ def planning_probes(model=None, turn_model=None, *, execute: bool = True, orient
         rows.append({"offset_m": offset, "x_m": round(x, 3), "move_prob": float(tmap.planning_prob[k, r, c]),
                      "move_prob_rest": rest, "prob": float(tmap.prob[k, r, c]),
                      "pose_ok": None if tmap.pose_ok is None else bool(tmap.pose_ok[0, r, c])})
+        if execute:
+            rows[-1]["drove_off"] = _drives_off(scenes["wall"], x, 2.5, 0.0, robot)
     out["rear_wall"] = rows
 
     # through the gap: from below the wall to above it, the gap off to one side

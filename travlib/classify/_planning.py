@@ -134,7 +134,7 @@ AHEAD_INSET_M = 0.03
 
 #: The ground ahead of a start from rest is *gentle* when the plane fitted to it (:func:`ahead_relief_m`
 #: with ``return_tilt``) is tilted at most this much [deg]: a robot at rest leaves clear, gentle ground
-#: whatever lies behind or beside it (module docstring, "Starts from rest"), so the ``clear_ahead`` map
+#: whatever lies behind or beside it (module docstring, "Clear ground ahead"), so the ``clear_ahead`` map
 #: applies there at every ``p``.
 AHEAD_TILT_MAX_DEG = 10.0
 

@@ -162,15 +162,22 @@ def test_the_ground_ahead_is_the_robots_footprint_and_one_edge_not_what_lies_beh
     assert np.isnan(tilt[-1])
 
 
-def test_clear_ground_ahead_must_be_gentle_and_then_holds_at_every_p():
-    from travlib.classify._planning import AHEAD_TILT_MAX_DEG
-
-    rng = np.random.default_rng(4)
-    n = 8000
+def _arrivals_with_starts(seed: int, n: int = 8000):
+    """``(rng, p, rest, relief, ahead)`` of ``n`` synthetic arrival samples, none smooth, a fifth of them
+    starts from rest, 30 % with clear ground ahead; ``rng`` to draw their labels with."""
+    rng = np.random.default_rng(seed)
     p = rng.uniform(0.0, 1.0, n)
     rest = rng.random(n) < 0.2
     relief = np.full(n, 0.05)
     ahead = np.where(rng.random(n) < 0.3, 0.002, 0.05)
+    return rng, p, rest, relief, ahead
+
+
+def test_clear_ground_ahead_must_be_gentle_and_then_holds_at_every_p():
+    from travlib.classify._planning import AHEAD_TILT_MAX_DEG
+
+    rng, p, rest, relief, ahead = _arrivals_with_starts(4)
+    n = len(p)
     tilt = np.where(rng.random(n) < 0.7, 3.0, 20.0)
     gentle = rest & (ahead < 0.01) & (tilt <= AHEAD_TILT_MAX_DEG)
     # clear and gentle: the robot drives off whatever P; clear and steep: P matters, as it does off the clear
@@ -195,12 +202,8 @@ def test_clear_ground_ahead_must_be_gentle_and_then_holds_at_every_p():
 
 
 def test_starts_from_rest_with_clear_ground_ahead_get_their_own_map():
-    rng = np.random.default_rng(3)
-    n = 8000
-    p = rng.uniform(0.0, 1.0, n)
-    rest = rng.random(n) < 0.2
-    relief = np.full(n, 0.05)
-    ahead = np.where(rng.random(n) < 0.3, 0.002, 0.05)
+    rng, p, rest, relief, ahead = _arrivals_with_starts(3)
+    n = len(p)
     clear = rest & (ahead < 0.01)
     y = np.where(clear, rng.random(n) < 0.995, rng.random(n) < np.where(rest, 0.8 * p, p))
     card = planning_card(p, y, ["t/a"], relief_m=relief, smooth_relief_m=0.0085, from_rest=rest,

@@ -8,7 +8,7 @@ of the synthetic evaluation terrains (never trained on). On each terrain it draw
 against its heading until something rises or drops under the rear, then the last pose before)
 and as many ordinary random ones (:func:`travlib.sim.sample_start_pose`), drives each for ``T``
 plus a margin and labels its first pose as the datasets do (advanced more than ``d`` within ``T``,
-:func:`travlib.sim.labels.traversability_labels`). For both kinds it reports the observed rate
+:func:`travlib.sim.labels.start_label`). For both kinds it reports the observed rate
 against the shipped CNN's P and its move probability (planning semantics, with each patch's
 relief): ``move``, the move from rest (the card's ``from_rest`` map, or its ``clear_ahead`` map where
 the ground ahead is clear, and gentle for a card that says so: what the planner multiplies for a move
@@ -42,7 +42,7 @@ def terrain_starts(args: tuple[int, int, int]) -> list[dict]:
     """Backed and random starts on evaluation terrain ``index``, simulated and labelled (one worker's
     share)."""
     from travlib.sim import RunConfig, sample_start_pose, simulate_run
-    from travlib.sim.labels import LabelConfig, traversability_labels
+    from travlib.sim.labels import LabelConfig, start_label
     from travlib.sim.starts import backed_start_pose
     from travlib.terrain import generate_terrain, terrain_set
 
@@ -64,11 +64,9 @@ def terrain_starts(args: tuple[int, int, int]) -> list[dict]:
             run = simulate_run(hm, pose, config)
             if run.excluded:
                 continue
-            failed = run.end_reason in ("flipped", "fell")
-            progress, label = traversability_labels(run.poses, labels, failed=failed)
+            progress, label = start_label(run, labels)
             rows.append({"terrain_index": index, "family": spec.family, "kind": kind, "x_m": pose.x_m,
-                         "y_m": pose.y_m, "yaw_rad": pose.yaw_rad, "label": bool(label[0]),
-                         "progress_m": float(progress[0])})
+                         "y_m": pose.y_m, "yaw_rad": pose.yaw_rad, "label": label, "progress_m": progress})
     return rows
 
 

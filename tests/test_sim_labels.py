@@ -144,3 +144,28 @@ def test_a_turn_cut_short_by_a_flip_is_not_turnable():
     assert turned[0] == pytest.approx(0.2 * t[-1]) and not label[0]
     turned, label = turnability_labels(poses, "turn_ccw")     # cut short by the edge: no label
     assert np.isnan(turned[0]) and not label.any()
+
+
+def _straight_result(x, end_reason: str = "timeout", excluded: bool = False):
+    """A :class:`RunResult` of a straight run along ``x`` at 20 Hz."""
+    from travlib.sim.run_config import RunResult, StartPose
+
+    poses = run(x, 0 * x, 0.0)
+    return RunResult(poses=poses, end_reason=end_reason, excluded=excluded,
+                     start_pose=StartPose(0.0, 0.0, 0.0), mode="straight", robot="p3at",
+                     sim_time_s=float(poses["t_s"].iloc[-1]), wall_time_s=0.0, cpu_time_s=0.0,
+                     config=RunConfig())
+
+
+def test_a_runs_start_label_is_its_first_pose_a_flip_fails_it_an_excluded_run_has_none():
+    from travlib.sim.labels import start_label
+
+    t = np.arange(40) / RATE                                  # 2 s: T and a second
+    progress, label = start_label(_straight_result(0.15 * t))
+    assert progress == pytest.approx(0.15) and label is True  # the robot's own label config: d 0.12 m
+    assert start_label(_straight_result(0.05 * t)) == (pytest.approx(0.05), False)
+    flipped = _straight_result(0.15 * t[:15], "flipped")      # flipped at 0.7 s, 0.105 m on
+    assert start_label(flipped) == (pytest.approx(0.105), False)
+    assert start_label(flipped, LabelConfig(horizon_s=0.5, threshold_m=0.05))[1]   # the given rule
+    progress, label = start_label(_straight_result(0.15 * t, "blew_up", excluded=True))
+    assert np.isnan(progress) and label is False

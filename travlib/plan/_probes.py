@@ -15,7 +15,7 @@ wall in simulation (the robot's own arrival and start are the reference). The fi
     away from the wall does; ``None`` for a map without it) and ``prob`` of the cell's pose facing
     away, and whether the pose is feasible; with ``execute``, ``drove_off``: the simulated robot, started
     at rest there, advanced more than ``d`` within ``T`` (the label of a run's first pose,
-    :func:`travlib.sim.labels.traversability_labels`).
+    :func:`travlib.sim.labels.start_label`).
 ``gap``
     A 40 cm wall with a 1.6 m gap, start and goal on either side: the most probable path's
     probability, its poses and how many of them put the body into the wall
@@ -72,7 +72,7 @@ def _drives_off(hm: Heightmap, x_m: float, y_m: float, yaw_rad: float, robot) ->
     """Whether the simulated ``robot`` started at rest at the pose advances more than ``d`` within ``T`` (its
     label config's), driven for ``T`` plus a second."""
     from ..sim import RunConfig, simulate_run
-    from ..sim.labels import LabelConfig, traversability_labels
+    from ..sim.labels import LabelConfig, start_label
     from ..sim.robots import get_robot
     from ..sim.run_config import StartPose
 
@@ -80,8 +80,7 @@ def _drives_off(hm: Heightmap, x_m: float, y_m: float, yaw_rad: float, robot) ->
     labels = LabelConfig.for_robot(spec)
     run = simulate_run(hm, StartPose(x_m, y_m, yaw_rad),
                        replace(RunConfig(robot=spec), max_duration_s=labels.horizon_s + 1.0))
-    _, label = traversability_labels(run.poses, labels, failed=run.end_reason in ("flipped", "fell"))
-    return bool(label[0])
+    return start_label(run, labels)[1]
 
 
 def planning_probes(model=None, turn_model=None, *, execute: bool = True, orientations: int = 32) -> dict:

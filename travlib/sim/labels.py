@@ -51,8 +51,8 @@ from ..errors import TravlibError, require_positive
 from ..robot_spec import DEFAULT_ROBOT, ROBOTS, RobotSpec
 from .run_config import RunConfig, RunResult, turn_window_s
 
-__all__ = ["LabelConfig", "forward_progress_m", "is_turnable", "stop_sites", "traversability_labels",
-           "turnability_labels", "turned_angle_rad"]
+__all__ = ["LabelConfig", "forward_progress_m", "is_turnable", "start_label", "stop_sites",
+           "traversability_labels", "turnability_labels", "turned_angle_rad"]
 
 
 @dataclass(frozen=True)
@@ -158,6 +158,20 @@ def traversability_labels(poses, config: LabelConfig = LabelConfig(),
         x, y, yaw = (np.asarray(poses[c], dtype=np.float64) for c in ("x_m", "y_m", "yaw_rad"))
         progress[tail] = (x[-1] - x[tail]) * np.cos(yaw[tail]) + (y[-1] - y[tail]) * np.sin(yaw[tail])
     return progress, label
+
+
+def start_label(result: RunResult, config: LabelConfig | None = None) -> tuple[float, bool]:
+    """``(progress_m, traversable)`` of a straight run's first pose, the robot at rest: the
+    :func:`traversability_labels` of its start (a flip or a fall,
+    :data:`travlib.sim.run_config.FAILURE_REASONS`, counts as failed); ``(nan, False)`` for an excluded
+    run or one without poses. ``config``: default the run's robot's (:meth:`LabelConfig.for_robot`)."""
+    from .run_config import FAILURE_REASONS
+
+    if result.excluded or len(result.poses) == 0:
+        return float("nan"), False
+    config = config or LabelConfig.for_robot(result.config.robot_spec)
+    progress, label = traversability_labels(result.poses, config, failed=result.end_reason in FAILURE_REASONS)
+    return float(progress[0]), bool(label[0])
 
 
 def stop_sites(x_m, y_m, negative, radius_m: float = LabelConfig().stop_site_radius_m) -> np.ndarray:

@@ -174,6 +174,7 @@ def _arrivals_with_starts(seed: int, n: int = 8000):
 
 
 def test_clear_ground_ahead_must_be_gentle_and_then_holds_at_every_p():
+    from travlib.classify import stratum_mask
     from travlib.classify._planning import AHEAD_TILT_MAX_DEG
 
     rng, p, rest, relief, ahead = _arrivals_with_starts(4)
@@ -199,6 +200,10 @@ def test_clear_ground_ahead_must_be_gentle_and_then_holds_at_every_p():
     old = planning_card(p, y, ["t/a"], relief_m=relief, smooth_relief_m=0.0085, from_rest=rest,
                         ahead_relief_m=ahead)            # a card of procedure 7: no tilt, p_min as fitted
     assert "tilt_max_deg" not in old["clear_ahead"] and old["clear_ahead"]["p_min"] > 0.0
+    # the rule the maps apply, public for a reader's table (chapter 8)
+    assert list(stratum_mask(ca, [0.01, 0.01, 0.5], [0.002, 0.002, 0.05], [3.0, 20.0, 3.0])) == \
+        [True, False, False]
+    assert not stratum_mask(ca, [0.5], [0.002]).any()       # a tilt stratum without the tilt: never
 
 
 def test_starts_from_rest_with_clear_ground_ahead_get_their_own_map():

@@ -20,7 +20,8 @@ Planning semantics
     be in: driving, or at rest after a turn), :func:`patch_relief_m` and :func:`smooth_relief_m` (smooth
     patches get their own map), :func:`rest_mask` (a run's first pose: starts from rest get their own
     map too), :func:`ahead_relief_m` and :func:`ahead_region_m` (starts from rest whose ground ahead is
-    clear, and gentle: :data:`AHEAD_TILT_MAX_DEG`, get theirs), see :mod:`travlib.classify._planning`.
+    clear, and gentle: :data:`AHEAD_TILT_MAX_DEG`, get theirs), :func:`stratum_mask` (where a stratum's map
+    applies), see :mod:`travlib.classify._planning`.
 Data
     :class:`SplitConfig`, :func:`make_split` (balance, validation held out by terrain or
     run), :func:`resolve_dataset`.
@@ -73,7 +74,7 @@ _EXPORTS = {
     "._net": ("TraversabilityNet",),
     "._planning": ("AHEAD_TILT_MAX_DEG", "ahead_region_m", "ahead_relief_m", "apply_planning_calibration",
                    "arrival_flags", "arrival_mask", "dataset_arrivals", "fit_planning", "move_proba",
-                   "patch_relief_m", "rest_mask", "smooth_relief_m"),
+                   "patch_relief_m", "rest_mask", "smooth_relief_m", "stratum_mask"),
     "._plot": ("plot_bars_test", "plot_patch_gallery", "plot_reliability", "plot_roc",
                "plot_training_curves"),
     "._train": ("FEATURE_MODEL_SAMPLES", "SUITE", "train_model", "train_suite", "training_config"),

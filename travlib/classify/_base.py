@@ -223,7 +223,7 @@ class Model:
         from ._planning import ahead_relief_m, move_proba, patch_relief_m
 
         planning = (self.card or {}).get("planning") or {}
-        ahead, tilt = ((ahead_relief_m(patches, self.robot_spec, self.patch, return_tilt=True))
+        ahead, tilt = (ahead_relief_m(patches, self.robot_spec, self.patch, return_tilt=True)
                        if planning.get("clear_ahead") and np.any(from_rest) else (None, None))
         return move_proba(self, self.predict_proba(patches, batch_size), patch_relief_m(patches),
                           from_rest=from_rest, ahead_relief_m=ahead, ahead_tilt_deg=tilt)

@@ -114,7 +114,7 @@ from ..metrics import expected_calibration_error
 __all__ = ["AHEAD_INSET_M", "AHEAD_TILT_MAX_DEG", "PLANNING_METHOD", "SMOOTH_RELIEF_WHEEL_FRACTION",
            "ahead_mask", "ahead_region_m", "ahead_relief_m", "apply_planning_calibration", "arrival_flags",
            "arrival_mask", "dataset_arrivals", "fit_planning", "fit_planning_calibration", "move_proba",
-           "patch_relief_m", "planning_card", "rest_mask", "smooth_relief_m"]
+           "patch_relief_m", "planning_card", "rest_mask", "smooth_relief_m", "stratum_mask"]
 
 PLANNING_METHOD = ("isotonic regression of the label of arrival samples (moving over the previous T, or "
                    "at the start of their run) of the held-out terrains on the calibrated P; Laplace "
@@ -348,14 +348,12 @@ def apply_planning_calibration(planning: dict, p, relief_m=None, *, from_rest=Fa
         out = np.where(np.broadcast_to(np.asarray(from_rest, dtype=bool), p.shape), _knots(rest, p), out)
     clear = planning.get("clear_ahead")
     if clear and ahead_relief_m is not None and np.any(from_rest):
-        use = np.broadcast_to(np.asarray(from_rest, dtype=bool), p.shape) & _stratum(clear, p, ahead_relief_m)
-        if "tilt_max_deg" in clear:
-            use = use & (_below(ahead_tilt_deg, float(clear["tilt_max_deg"])) if ahead_tilt_deg is not None
-                         else False)
+        use = np.broadcast_to(np.asarray(from_rest, dtype=bool), p.shape) & stratum_mask(
+            clear, p, ahead_relief_m, ahead_tilt_deg)
         out = np.where(use, _knots(clear, p), out)
     smooth = planning.get("smooth")
     if smooth and relief_m is not None:
-        out = np.where(_stratum(smooth, p, relief_m), _knots(smooth, p), out)
+        out = np.where(stratum_mask(smooth, p, relief_m), _knots(smooth, p), out)
     return np.where(np.isfinite(p), out, np.nan)
 
 
@@ -364,12 +362,18 @@ def _knots(entry: dict, p: np.ndarray) -> np.ndarray:
     return np.interp(p, np.asarray(entry["knots_p"], float), np.asarray(entry["knots_q"], float))
 
 
-def _stratum(entry: dict, p: np.ndarray, relief_m) -> np.ndarray:
-    """Where a relief stratum's map applies: relief at most its ``relief_max_m``, ``p`` at least its
-    ``p_min`` (NaN relief: never)."""
+def stratum_mask(entry: dict, p, relief_m, tilt_deg=None) -> np.ndarray:
+    """Where a relief stratum's map (a card's ``planning["smooth"]`` or ``planning["clear_ahead"]``)
+    applies: relief at most its ``relief_max_m``, ``p`` at least its ``p_min`` and, for a stratum with a
+    ``tilt_max_deg``, ``tilt_deg`` at most that (without ``tilt_deg``: never); NaN relief or tilt: never.
+    ``relief_m`` and ``tilt_deg`` broadcast against ``p``."""
+    p = np.asarray(p, dtype=np.float64)
     relief = np.broadcast_to(np.asarray(relief_m, dtype=np.float64), p.shape)
     with np.errstate(invalid="ignore"):
-        return (relief <= float(entry["relief_max_m"])) & (p >= float(entry["p_min"]))
+        use = (relief <= float(entry["relief_max_m"])) & (p >= float(entry["p_min"]))
+    if "tilt_max_deg" in entry:
+        use = use & (False if tilt_deg is None else _below(tilt_deg, float(entry["tilt_max_deg"])))
+    return use
 
 
 def planning_card(p, y, fitted_on, *, relief_m=None, smooth_relief_m: float | None = None,

@@ -254,6 +254,7 @@ def test_turn_dataset_has_one_sample_per_run(step_file, tmp_path):
     assert len(ds) <= 4 and (ds.samples["t_s"] == 0).all() and (ds.samples["pose_index"] == 0).all()
     assert set(ds.samples["mode"]) <= {"turn_ccw", "turn_cw"}
     assert (ds.samples["turnable"] == (ds.samples["turned_rad"] >= np.pi / 4)).all()
+    assert s.run.turn_exit and (ds.runs()["end_reason"] == "turned").sum() == ds.samples["turnable"].sum()
 
 
 def test_folders_that_do_not_match_are_refused(baseline, spec, tmp_path):

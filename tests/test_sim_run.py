@@ -123,6 +123,20 @@ def test_turn_in_place_on_flat_ground(mode, sign):
         is_turnable(simulate_run(FLAT, (3.0, 1.2, 0.0), RunConfig(max_duration_s=1.0)))
 
 
+@pytest.mark.parametrize("mode,sign", [("turn_ccw", 1), ("turn_cw", -1)])
+def test_a_turn_with_turn_exit_ends_once_turned(mode, sign):
+    full = simulate_run(FLAT, (3.0, 1.2, 0.5), PROD, mode=mode)
+    cfg = dataclasses.replace(PROD, turn_exit=True)
+    short = simulate_run(FLAT, (3.0, 1.2, 0.5), cfg, mode=mode)
+    assert short.end_reason == "turned" and short.sim_time_s < 0.75 * turn_window_s(PROD)
+    yaw = sign * np.unwrap(full.poses["yaw_rad"].to_numpy())
+    first = int(np.argmax(yaw - yaw[0] >= math.pi / 4))            # where the whole window got there
+    assert len(short.poses) == first + 1 and is_turnable(short)
+    np.testing.assert_array_equal(short.poses.to_numpy(), full.poses.iloc[:first + 1].to_numpy())
+    from travlib.config import config_hash
+    assert config_hash(dataclasses.replace(PROD, turn_exit=None)) == config_hash(RunConfig())  # old hashes
+
+
 def test_flip_on_a_steep_side_slope_is_an_outcome():
     slope = terrain(ny=200, feature=lambda x, y: math.tan(math.radians(65)) * y)
     r = simulate_run(slope, (3.0, 2.0, 0.0), PROD)                # the slope is across the robot

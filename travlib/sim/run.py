@@ -42,6 +42,10 @@ End of a run (``RunResult.end_reason``)
     kept for inspection but are not labelled.
 ``"done"``
     ``mode="follow"``: the controller said the run is over.
+``"turned"``
+    Only with ``RunConfig.turn_exit`` (turn datasets set it): a turn run turned by
+    ``turn_angle_rad`` in its direction, so its start pose is turnable; without it a turn
+    run lasts the whole window.
 
 Following a controller
 ----------------------
@@ -186,6 +190,7 @@ def simulate_run(heightmap: Heightmap, start_pose, config: RunConfig | None = No
         sim.drive(robot, *{"straight": (v, v), "turn_ccw": (-v, v), "turn_cw": (v, -v)}[mode])
 
     turning = mode in ("turn_ccw", "turn_cw")
+    turn_sign = (1.0 if mode == "turn_ccw" else -1.0) if turning and config.turn_exit else 0.0
     n_max = int(round((turn_window_s(config) if turning else config.max_duration_s) * config.sample_rate_hz))
     checks = _EndChecks(config, Region(heightmap, config), float(grid.heights_m.max()) + 3.0,
                         stuck_exit=config.stuck_exit and mode == "straight")
@@ -202,6 +207,8 @@ def simulate_run(heightmap: Heightmap, start_pose, config: RunConfig | None = No
         if end is None:
             terrain.cover(pos[0], pos[1], reach)                 # ground for the next sample
             end = checks.outcome(rows, float(grid.height_at(pos[0], pos[1])))
+        if end is None and turn_sign:
+            end = checks.turned(rows, turn_sign)
         if end is not None:
             reason, detail = end
             break
@@ -240,7 +247,8 @@ def _settle(sim: Simulator, robot, terrain: Terrain, config: RunConfig) -> None:
 class _EndChecks:
     """The ends of a run (module docstring), tested at every pose sample in this order: a physics
     failure (``blew_up``, before the terrain under the robot is covered), then ``fell_through``,
-    ``flipped``, ``fell``, ``edge`` and ``stuck``. Each returns ``(reason, detail)`` or ``None``."""
+    ``flipped``, ``fell``, ``edge``, ``stuck`` and ``turned``. Each returns ``(reason, detail)``
+    or ``None``."""
 
     def __init__(self, config: RunConfig, region: Region, z_ceiling_m: float, stuck_exit: bool):
         self.config = config
@@ -249,6 +257,7 @@ class _EndChecks:
         self.stuck_exit = stuck_exit
         self.n_stuck = int(round(config.stuck_time_s * config.sample_rate_hz))
         self.n_fall = max(1, int(round(config.fall_window_s * config.sample_rate_hz)))
+        self._turned_rad = 0.0
 
     def physics_failure(self, row: tuple, lin, ang) -> tuple[str, str] | None:
         """``blew_up``: a non-finite state, a runaway speed or the base launched above the terrain."""
@@ -290,6 +299,17 @@ class _EndChecks:
         """The centre left the allowed :class:`~travlib.sim.starts.Region`."""
         why = self.region.why_outside(row[1], row[2])
         return ("edge", why) if why else None
+
+    def turned(self, rows: list[tuple], sign: float) -> tuple[str, str] | None:
+        """A turn run that turned by ``turn_angle_rad`` in the direction ``sign`` (+1
+        counter-clockwise) since its first pose (yaw unwrapped sample to sample)."""
+        if len(rows) < 2:
+            return None
+        step = (rows[-1][6] - rows[-2][6] + math.pi) % (2.0 * math.pi) - math.pi
+        self._turned_rad += sign * step
+        if self._turned_rad >= self.config.turn_angle_rad:
+            return "turned", f"turned {math.degrees(self._turned_rad):.0f} deg in {rows[-1][0]:.2f} s"
+        return None
 
     def stuck(self, rows: list[tuple]) -> tuple[str, str] | None:
         """With ``stuck_exit``: moved less than ``stuck_distance_m`` over ``stuck_time_s``."""

@@ -8,7 +8,7 @@ changed map or generator) and :func:`cache_key` (the spec plus the bytes of its 
 from __future__ import annotations
 
 import functools
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -182,6 +182,8 @@ class DatasetSpec:
                 labels = labels.with_robot(old, robot)
             if self.patch is not None and patch == PatchConfig.for_robot(old):
                 patch = PatchConfig.for_robot(robot)
+        if self.mode == "turn" and self.starts is None and self.recorded is None and run.turn_exit is None:
+            run = replace(run, turn_exit=True)   # drawn turns end once turned (replays keep the window)
         object.__setattr__(self, "run", run)
         object.__setattr__(self, "labels", labels)
         object.__setattr__(self, "patch", patch)

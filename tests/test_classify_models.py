@@ -229,6 +229,16 @@ def test_geometric_features_see_a_wall():
     assert col["ahead_rise_m"][1] > 0.2 and abs(col["under_slope_rad"][0]) < 0.05
 
 
+def test_geometric_features_in_chunks_are_those_of_each_patch():
+    from travlib.classify._features import _GEO_CHUNK
+
+    x = np.random.default_rng(1).normal(0, 0.05, (2 * _GEO_CHUNK + 7, 60, 60)).astype(np.float32)
+    whole = geometric_features(x)
+    assert whole.shape == (len(x), len(GEOMETRIC_FEATURES))
+    for i in (0, _GEO_CHUNK - 1, _GEO_CHUNK, len(x) - 1):          # across chunk boundaries
+        np.testing.assert_allclose(whole[i], geometric_features(x[i:i + 1])[0], rtol=0, atol=1e-12)
+
+
 def test_mismatched_data_and_models_fail_cleanly(walls, tmp_path):
     model = train_model("baseline", [walls[0]], progress=False, cache=False)
     path = model.save(tmp_path / "bl.npz")

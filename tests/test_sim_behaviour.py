@@ -25,6 +25,8 @@ def test_table_per_torque_limit():
         assert table.loc["40 cm wall", (torque, "outcome")] == "stalled"
         assert table.loc["40 cm wall", (torque, "max |pitch| [deg]")] < 30
         assert table.loc["3 cm step", (torque, "outcome")] == "crossed"
+    # on two worker processes: the same table, row for row
+    assert behaviour_table(torques_nm=(20.0, 2.5), cases=cases, workers=2).equals(table)
 
 
 def test_a_gentle_ramp_is_climbed_and_a_steep_one_is_not():

@@ -157,12 +157,29 @@ def geometric_features(patches: np.ndarray, config: GeometryConfig = GeometryCon
                        patch: PatchConfig = _PATCH) -> np.ndarray:
     """Slope, pitch, step, roughness, rise and drop under and ahead of the robot: ``(N, 12)`` float64.
 
-    Columns in the order of :data:`GEOMETRIC_FEATURES`.
+    Columns in the order of :data:`GEOMETRIC_FEATURES`. Computed :data:`_GEO_CHUNK` patches at a
+    time, on two threads (numpy and scipy release the GIL): the filters' and fits' temporaries of a
+    whole dataset are gigabytes, a chunk's stay in cache (10,000 patches: 0.8 s instead of 3.5 s).
     """
+    from concurrent.futures import ThreadPoolExecutor
+
+    n = len(patches)
+    config = config.for_robot()
+    if n <= _GEO_CHUNK:
+        return _geometric_chunk(np.asarray(patches), config, patch)
+    chunks = [np.asarray(patches[i:i + _GEO_CHUNK]) for i in range(0, n, _GEO_CHUNK)]
+    with ThreadPoolExecutor(2) as pool:
+        return np.concatenate(list(pool.map(lambda c: _geometric_chunk(c, config, patch), chunks)))
+
+
+#: Patches per chunk of :func:`geometric_features`.
+_GEO_CHUNK = 1024
+
+
+def _geometric_chunk(patches: np.ndarray, config: GeometryConfig, patch: PatchConfig) -> np.ndarray:
     from scipy.ndimage import maximum_filter, minimum_filter
 
     z = np.asarray(patches, dtype=np.float64)
-    config = config.for_robot()
     u, v, regions = _region_masks(config, patch)
     w = max(1, int(round(config.step_window_m / patch.pixel_m)))
     local_range = maximum_filter(z, size=(1, w, w)) - minimum_filter(z, size=(1, w, w))

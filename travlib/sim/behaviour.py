@@ -18,7 +18,10 @@ obstacle with its patch on the map, as the P3-AT does. The outcome is one of
     the run ended in a flip or a fall (:data:`travlib.sim.run.FAILURE_REASONS`).
 
 :func:`behaviour_table` runs every case for one or more wheel torque limits, e.g. the
-Webots model's 20 N m against travlib's 2.5 N m (:mod:`travlib.sim.robots`).
+Webots model's 20 N m against travlib's 2.5 N m (:mod:`travlib.sim.robots`). The tables'
+runs are independent: with ``workers > 1`` they run on that many local processes
+(:class:`travlib.parallel.ProcessRunner`), the same rows in the same order (a run's poses do not
+depend on what its simulator ran before).
 """
 
 from __future__ import annotations
@@ -167,21 +170,40 @@ def robot_behaviour(case: BehaviourCase, config: RunConfig | None = None, offset
             "end": r.end_reason}
 
 
-def behaviour_table(torques_nm=(20.0, 2.5), cases=BEHAVIOUR_CASES, config: RunConfig | None = None):
+def _behaviour_job(job: tuple) -> dict:
+    """One :func:`robot_behaviour` run, ``job = (case, config, offset_m, yaw_deg)`` (a worker's task)."""
+    return robot_behaviour(*job)
+
+
+def _behaviours(jobs: list[tuple], workers: int = 1) -> list[dict]:
+    """:func:`robot_behaviour` of each ``(case, config, offset_m, yaw_deg)``, in order, on ``workers``
+    local processes (1: in this one)."""
+    workers = min(int(workers), len(jobs))
+    if workers <= 1:
+        return [_behaviour_job(j) for j in jobs]
+    from ..parallel import ProcessRunner, result
+
+    with ProcessRunner(workers) as runner:
+        futures = [runner.submit(_behaviour_job, j) for j in jobs]
+        return [result(f) for f in futures]
+
+
+def behaviour_table(torques_nm=(20.0, 2.5), cases=BEHAVIOUR_CASES, config: RunConfig | None = None,
+                    workers: int = 1):
     """One row per case, for each wheel torque limit [N m]: outcome, largest |pitch|, speed.
 
-    Returns a :class:`pandas.DataFrame` with a column level per torque (``"20 N m"``, ...).
+    Returns a :class:`pandas.DataFrame` with a column level per torque (``"20 N m"``, ...);
+    ``workers`` local processes run the cases (module docstring).
     """
     import pandas as pd
 
     config = config or RunConfig()
     base = get_robot(config.robot)
-    parts = {}
-    for torque in torques_nm:
-        spec = replace(base, name=f"{base.name}@{torque:g}Nm", max_wheel_torque_nm=float(torque))
-        cfg = config.with_robot(spec)
-        parts[f"{torque:g} N m"] = pd.DataFrame([robot_behaviour(c, cfg) for c in cases],
-                                                index=[c.name for c in cases])
+    cfgs = {f"{t:g} N m": config.with_robot(replace(base, name=f"{base.name}@{t:g}Nm",
+                                                     max_wheel_torque_nm=float(t))) for t in torques_nm}
+    rows = iter(_behaviours([(c, cfg, 0.0, None) for cfg in cfgs.values() for c in cases], workers))
+    names = [c.name for c in cases]
+    parts = {label: pd.DataFrame([next(rows) for _ in cases], index=names) for label in cfgs}
     return pd.concat(parts, axis=1)
 
 
@@ -208,33 +230,38 @@ def turn_behaviour(config: RunConfig | None = None, trials: int = 4) -> dict:
     return out
 
 
-def crossing_trials(case: BehaviourCase, robots, offsets_m=(0.0, 0.15, 0.3), yaws_deg=(0.0, 15.0)):
+def crossing_trials(case: BehaviourCase, robots, offsets_m=(0.0, 0.15, 0.3), yaws_deg=(0.0, 15.0),
+                    workers: int = 1):
     """How often each robot gets past ``case`` from several starts (offsets from the centre line [m]
     times headings [deg]): a :class:`pandas.DataFrame` of ``crossed`` (count), ``trials`` and the
-    outcomes, one row per robot (names or specs)."""
+    outcomes, one row per robot (names or specs); ``workers`` local processes run the trials."""
     import pandas as pd
 
+    cfgs = [RunConfig(robot=get_robot(robot)) for robot in robots]
+    starts = [(o, y) for o in offsets_m for y in yaws_deg]
+    done = iter(_behaviours([(case, cfg, o, y) for cfg in cfgs for o, y in starts], workers))
     rows = {}
-    for robot in robots:
-        cfg = RunConfig(robot=get_robot(robot))
-        out = [robot_behaviour(case, cfg, offset_m=o, yaw_deg=y)["outcome"]
-               for o in offsets_m for y in yaws_deg]
+    for cfg in cfgs:
+        out = [next(done)["outcome"] for _ in starts]
         rows[cfg.robot_spec.name] = {"crossed": out.count("crossed"), "trials": len(out),
                                      "outcomes": ", ".join(out)}
     return pd.DataFrame.from_dict(rows, orient="index")
 
 
-def robots_table(robots, cases=BEHAVIOUR_CASES + SIZE_CASES[1:], config: RunConfig | None = None):
+def robots_table(robots, cases=BEHAVIOUR_CASES + SIZE_CASES[1:], config: RunConfig | None = None,
+                 workers: int = 1):
     """One row per case, a column group per robot (names or specs): outcome, largest |pitch|, speed;
-    then a row per turn direction (:func:`turn_behaviour`)."""
+    then a row per turn direction (:func:`turn_behaviour`). ``workers`` local processes run the
+    cases."""
     import pandas as pd
 
     config = config or RunConfig()
+    cfgs = [config.with_robot(get_robot(robot)) for robot in robots]
+    done = iter(_behaviours([(c, cfg, 0.0, None) for cfg in cfgs for c in cases], workers))
     parts = {}
-    for robot in robots:
-        spec = get_robot(robot)
-        cfg = config.with_robot(spec)
-        rows = {c.name: robot_behaviour(c, cfg) for c in cases}
+    for cfg in cfgs:
+        spec = cfg.robot_spec
+        rows = {c.name: next(done) for c in cases}
         turn = turn_behaviour(cfg)
         for mode, label in (("turn_ccw", "turn in place, ccw"), ("turn_cw", "turn in place, cw")):
             rows[label] = {"outcome": f"{turn[f'{mode} >= 45 deg']} >= 45 deg",

@@ -239,6 +239,16 @@ def test_geometric_features_in_chunks_are_those_of_each_patch():
         np.testing.assert_allclose(whole[i], geometric_features(x[i:i + 1])[0], rtol=0, atol=1e-12)
 
 
+def test_cnn_logits_do_not_depend_on_the_batch():
+    from travlib.classify._cnn_train import INFERENCE_BATCH, net_logits
+    from travlib.classify._net import TraversabilityNet
+
+    net = TraversabilityNet().eval()
+    x = np.random.default_rng(2).normal(0, 0.05, (3 * INFERENCE_BATCH + 5, 60, 60)).astype(np.float32)
+    # the same logits to float32 rounding (a batch's kernels may sum in another order)
+    np.testing.assert_allclose(net_logits(net, x), net_logits(net, x, batch_size=256), rtol=1e-6, atol=1e-7)
+
+
 def test_mismatched_data_and_models_fail_cleanly(walls, tmp_path):
     model = train_model("baseline", [walls[0]], progress=False, cache=False)
     path = model.save(tmp_path / "bl.npz")

@@ -47,7 +47,7 @@ from ..errors import ModelError, require_positive
 from ..metrics import sigmoid
 from ._base import Model, register_kind
 from ._calibration import calibrate, check_calibration, validation_metrics
-from ._cnn_train import AUGMENTATIONS, augment, net_logits, patchset_logits, train_network
+from ._cnn_train import AUGMENTATIONS, INFERENCE_BATCH, augment, net_logits, patchset_logits, train_network
 from ._data import SplitConfig
 from ._net import INPUT_PX, TraversabilityNet
 
@@ -180,7 +180,7 @@ class CNNModel(Model):
         self.logit_shift = 0.0
 
     # ----------------------------------------------------------- prediction
-    def logits(self, patches: np.ndarray, batch_size: int = 256) -> np.ndarray:
+    def logits(self, patches: np.ndarray, batch_size: int = INFERENCE_BATCH) -> np.ndarray:
         """Raw logits ``(N, 2)`` float32 (before the temperature) of float patches ``(N, m, m)``."""
         return net_logits(self.net, patches, batch_size)
 
@@ -197,11 +197,11 @@ class CNNModel(Model):
         m = self.raw_margins(patches)
         return sigmoid(m), sigmoid((m + self.logit_shift) / self.temperature)
 
-    def _predict(self, patches: np.ndarray, chunk: int = 256) -> np.ndarray:
+    def _predict(self, patches: np.ndarray, chunk: int = INFERENCE_BATCH) -> np.ndarray:
         import torch
 
         out = np.empty(len(patches), dtype=np.float64)
-        with torch.inference_mode():  # chunks of 256: activations stay in cache, ~1.5x faster than 4096
+        with torch.inference_mode():  # small chunks: activations stay in cache (INFERENCE_BATCH)
             for a in range(0, len(patches), chunk):
                 z = self.net(torch.from_numpy(patches[a:a + chunk])[:, None])
                 out[a:a + chunk] = torch.softmax(z / self.temperature, dim=1)[:, 1].double().numpy()

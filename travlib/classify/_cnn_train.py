@@ -68,7 +68,14 @@ def optimizer(net, config):
     return torch.optim.Adam(net.parameters(), lr=config.lr or 1e-3)
 
 
-def net_logits(net, patches: np.ndarray, batch_size: int = 256) -> np.ndarray:
+#: Patches per forward pass when a network only predicts: the paper's net on 64 patches keeps its
+#: activations (4 MB after the first convolution) in a core's L2 cache; 10,240 patches on 2 cores
+#: take 1.5 s in batches of 64 or 128 and 3.3 to 4.4 s in batches of 256 (the same logits to float32
+#: rounding; the shipped models' on Quarry's 8,560 patches bit for bit).
+INFERENCE_BATCH = 64
+
+
+def net_logits(net, patches: np.ndarray, batch_size: int = INFERENCE_BATCH) -> np.ndarray:
     """Raw logits ``(N, 2)`` float32 of ``net`` (before any temperature) on float patches ``(N, m, m)``."""
     import torch
 

@@ -43,15 +43,16 @@ class Profile:
         Target size of the balanced view of each real-map evaluation dataset [samples].
     turn_runs : int
         Turn-in-place runs of the ``training_turn`` dataset (one labelled sample each): the
-        default profile's 3,000 and the paper profile's 20,000. A turn run is cheap (a 4.1 s
-        window; 3,000 take about 4 minutes of 2 cores), and the turn CNN, which tells the two
+        default profile's 3,000 and the paper profile's 20,000. A turn run is cheap (at most a
+        4.1 s window, ended once the robot has turned 45 degrees: ``RunConfig.turn_exit``; 3,000
+        on the training terrains take about 4.7 minutes of 2 cores), and the turn CNN, which tells the two
         directions apart (a clockwise turn is read from the mirrored patch), learns from
         nothing else.
     turn_eval_runs : int
         Turn-in-place runs of every other turn dataset (``evaluation_turn``, ``quarry_turn``,
         ...): 1,000 in the default profile, 3,000 at the paper profile (the paper's turn test
         sets). Issue 18 asks for 3,000 / 20,000 here too; the default book's 30 minutes on 2
-        cores do not hold 3 x 3,000 turn runs beside the rest (about 12 minutes of them), so the
+        cores do not hold 3 x 3,000 turn runs beside the rest (about 13 minutes of them), so the
         evaluation sets stay at these sizes and their intervals say how much that costs.
     workers : int
         Default number of local worker processes.

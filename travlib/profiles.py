@@ -45,7 +45,7 @@ class Profile:
         Turn-in-place runs of the ``training_turn`` dataset (one labelled sample each): the
         default profile's 3,000 and the paper profile's 20,000. A turn run is cheap (at most a
         4.1 s window, ended once the robot has turned 45 degrees: ``RunConfig.turn_exit``; 3,000
-        on the training terrains take about 4.7 minutes of 2 cores), and the turn CNN, which tells the two
+        on the training terrains take 4 to 5 minutes of 2 cores), and the turn CNN, which tells the two
         directions apart (a clockwise turn is read from the mirrored patch), learns from
         nothing else.
     turn_eval_runs : int

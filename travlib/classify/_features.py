@@ -153,6 +153,10 @@ def _region_masks(config: GeometryConfig, patch: PatchConfig):
     return u, v, (under, ahead)
 
 
+#: Patches per chunk of :func:`geometric_features`.
+_GEO_CHUNK = 1024
+
+
 def geometric_features(patches: np.ndarray, config: GeometryConfig = GeometryConfig(),
                        patch: PatchConfig = _PATCH) -> np.ndarray:
     """Slope, pitch, step, roughness, rise and drop under and ahead of the robot: ``(N, 12)`` float64.
@@ -170,10 +174,6 @@ def geometric_features(patches: np.ndarray, config: GeometryConfig = GeometryCon
     chunks = [np.asarray(patches[i:i + _GEO_CHUNK]) for i in range(0, n, _GEO_CHUNK)]
     with ThreadPoolExecutor(2) as pool:
         return np.concatenate(list(pool.map(lambda c: _geometric_chunk(c, config, patch), chunks)))
-
-
-#: Patches per chunk of :func:`geometric_features`.
-_GEO_CHUNK = 1024
 
 
 def _geometric_chunk(patches: np.ndarray, config: GeometryConfig, patch: PatchConfig) -> np.ndarray:

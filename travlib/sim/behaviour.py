@@ -170,21 +170,16 @@ def robot_behaviour(case: BehaviourCase, config: RunConfig | None = None, offset
             "end": r.end_reason}
 
 
-def _behaviour_job(job: tuple) -> dict:
-    """One :func:`robot_behaviour` run, ``job = (case, config, offset_m, yaw_deg)`` (a worker's task)."""
-    return robot_behaviour(*job)
-
-
 def _behaviours(jobs: list[tuple], workers: int = 1) -> list[dict]:
     """:func:`robot_behaviour` of each ``(case, config, offset_m, yaw_deg)``, in order, on ``workers``
     local processes (1: in this one)."""
     workers = min(int(workers), len(jobs))
     if workers <= 1:
-        return [_behaviour_job(j) for j in jobs]
+        return [robot_behaviour(*j) for j in jobs]
     from ..parallel import ProcessRunner, result
 
     with ProcessRunner(workers) as runner:
-        futures = [runner.submit(_behaviour_job, j) for j in jobs]
+        futures = [runner.submit(robot_behaviour, *j) for j in jobs]
         return [result(f) for f in futures]
 
 

@@ -190,10 +190,11 @@ def simulate_run(heightmap: Heightmap, start_pose, config: RunConfig | None = No
         sim.drive(robot, *{"straight": (v, v), "turn_ccw": (-v, v), "turn_cw": (v, -v)}[mode])
 
     turning = mode in ("turn_ccw", "turn_cw")
-    turn_sign = (1.0 if mode == "turn_ccw" else -1.0) if turning and config.turn_exit else 0.0
     n_max = int(round((turn_window_s(config) if turning else config.max_duration_s) * config.sample_rate_hz))
     checks = _EndChecks(config, Region(heightmap, config), float(grid.heights_m.max()) + 3.0,
-                        stuck_exit=config.stuck_exit and mode == "straight")
+                        stuck_exit=config.stuck_exit and mode == "straight",
+                        turn_sign=({"turn_ccw": 1.0, "turn_cw": -1.0}[mode] if turning and config.turn_exit
+                                   else 0.0))
     rows: list[tuple] = []
     reason, detail = "timeout", "turn window elapsed" if turning else "max_duration_s elapsed"
     steps = config.steps_per_sample
@@ -207,8 +208,6 @@ def simulate_run(heightmap: Heightmap, start_pose, config: RunConfig | None = No
         if end is None:
             terrain.cover(pos[0], pos[1], reach)                 # ground for the next sample
             end = checks.outcome(rows, float(grid.height_at(pos[0], pos[1])))
-        if end is None and turn_sign:
-            end = checks.turned(rows, turn_sign)
         if end is not None:
             reason, detail = end
             break
@@ -250,11 +249,13 @@ class _EndChecks:
     ``flipped``, ``fell``, ``edge``, ``stuck`` and ``turned``. Each returns ``(reason, detail)``
     or ``None``."""
 
-    def __init__(self, config: RunConfig, region: Region, z_ceiling_m: float, stuck_exit: bool):
+    def __init__(self, config: RunConfig, region: Region, z_ceiling_m: float, stuck_exit: bool,
+                 turn_sign: float = 0.0):
         self.config = config
         self.region = region
         self.z_ceiling_m = z_ceiling_m
         self.stuck_exit = stuck_exit
+        self.turn_sign = turn_sign                     # +1 / -1: end a turn once turned (turn_exit); 0: never
         self.n_stuck = int(round(config.stuck_time_s * config.sample_rate_hz))
         self.n_fall = max(1, int(round(config.fall_window_s * config.sample_rate_hz)))
         self._turned_rad = 0.0
@@ -268,9 +269,10 @@ class _EndChecks:
         return None
 
     def outcome(self, rows: list[tuple], ground_m: float) -> tuple[str, str] | None:
-        """The first end among fell through, flipped, fell, edge and stuck at the last row."""
+        """The first end among fell through, flipped, fell, edge, stuck and turned at the last row (called
+        once per row: ``turned`` adds up the rotation row by row)."""
         return (self.fell_through(rows[-1], ground_m) or self.flipped(rows[-1]) or self.fell(rows)
-                or self.edge(rows[-1]) or self.stuck(rows))
+                or self.edge(rows[-1]) or self.stuck(rows) or self.turned(rows))
 
     def fell_through(self, row: tuple, ground_m: float) -> tuple[str, str] | None:
         """The base more than ``fall_depth_m`` below the terrain under it (or off the grid)."""
@@ -300,13 +302,13 @@ class _EndChecks:
         why = self.region.why_outside(row[1], row[2])
         return ("edge", why) if why else None
 
-    def turned(self, rows: list[tuple], sign: float) -> tuple[str, str] | None:
-        """A turn run that turned by ``turn_angle_rad`` in the direction ``sign`` (+1
+    def turned(self, rows: list[tuple]) -> tuple[str, str] | None:
+        """With a ``turn_sign``: a turn run that turned by ``turn_angle_rad`` in that direction (+1
         counter-clockwise) since its first pose (yaw unwrapped sample to sample)."""
-        if len(rows) < 2:
+        if not self.turn_sign or len(rows) < 2:
             return None
         step = (rows[-1][6] - rows[-2][6] + math.pi) % (2.0 * math.pi) - math.pi
-        self._turned_rad += sign * step
+        self._turned_rad += self.turn_sign * step
         if self._turned_rad >= self.config.turn_angle_rad:
             return "turned", f"turned {math.degrees(self._turned_rad):.0f} deg in {rows[-1][0]:.2f} s"
         return None

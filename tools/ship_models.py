@@ -44,12 +44,14 @@ Simulating the paper-profile datasets when they are not cached takes hours.
 ``--refit-planning`` changes only the shipped traversability model's planning map
 (``card["planning"]``, :mod:`travlib.classify._planning`): it loads the shipped model, fits the
 map on the arrival samples of the same held-out terrains of the profile's ``training`` dataset
-(the split of the model's own config) and writes model and card, network and every other figure
-unchanged. Training is deterministic (a retrain at the same procedure reproduces the network bit
-for bit, checked when the planning map was introduced), so this gives what a full run gives, in
-about 2 minutes instead of 40. A model trained on
-other data (``--training DIR`` ...) or at a smaller profile must be marked ``--provisional
-"why"``: its card then says so.
+(the split of the model's own config) and on ``--rest-starts N`` starts from rest simulated on
+each of those terrains (default 100, half random, half backed against an obstacle:
+:mod:`travlib.classify._rest_starts`; cached like any dataset), and writes model and card,
+network and every other figure unchanged. Training is deterministic (a retrain at the same
+procedure reproduces the network bit for bit, checked when the planning map was introduced), so
+this gives what a full run gives, in a few minutes instead of 40. A model trained on other data
+(``--training DIR`` ...) or at a smaller profile must be marked ``--provisional "why"``: its card
+then says so.
 """
 
 from __future__ import annotations
@@ -105,17 +107,28 @@ def ship(kind: str, training, evaluation: list, out_dir: Path, provisional: str 
                                    for k, v in natural["datasets"].items()}}
 
 
-def refit_planning(training, out_dir: Path, robot: str | None = None) -> dict:
-    """Fit the planning map of the shipped CNN again (module docstring) and write model and card."""
+def refit_planning(training, out_dir: Path, robot: str | None = None, training_spec=None,
+                   rest_starts: int = 0, workers: int | None = None) -> dict:
+    """Fit the planning map of the shipped CNN again (module docstring) and write model and card; with
+    ``rest_starts`` (per held-out terrain) and the training dataset's ``training_spec``, on the starts from
+    rest simulated there too (:mod:`travlib.classify._rest_starts`)."""
     from travlib.cache import write_json
     from travlib.classify import make_split, shipped_file, shipped_model
+    from travlib.classify._rest_starts import rest_starts_spec
     from travlib.classify._train import PROCEDURE_VERSION
+    from travlib.sim.dataset import cached_dataset
 
     model = shipped_model("cnn", robot)
     split = make_split([training], model.config.split)
+    starts = None
+    if rest_starts:
+        spec = rest_starts_spec(training_spec, split.val_groups, rest_starts)
+        print(f"{len(spec.starts)} starts from rest on {len(set(s.terrain_index for s in spec.starts))} "
+              "held-out terrains", file=sys.stderr)
+        starts = cached_dataset(spec, workers=workers, progress=True)
     before = model.card.get("planning") or {}
     model.card.pop("planning", None)
-    model._add_planning(split)
+    model._add_planning(split, rest_starts=starts)
     planning = model.card.get("planning") or {}
     note = model.card.get("note", "").split("; planning map refitted by")[0]   # the last refit says it
     model.card["note"] = (note + f"; planning map refitted by tools/ship_models.py "
@@ -131,6 +144,7 @@ def refit_planning(training, out_dir: Path, robot: str | None = None) -> dict:
 
 def main(argv=None) -> int:
     from travlib.classify import resolve_dataset
+    from travlib.classify._rest_starts import REST_STARTS_PER_TERRAIN
 
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--kinds", nargs="+", default=["cnn", "turn-cnn"], choices=["cnn", "turn-cnn"])
@@ -147,6 +161,10 @@ def main(argv=None) -> int:
     ap.add_argument("--robot", default=None, help="a registered robot (default: the default robot, p3at)")
     ap.add_argument("--refit-planning", action="store_true",
                     help="only fit the shipped CNN's planning map again (module docstring)")
+    ap.add_argument("--rest-starts", type=int, default=REST_STARTS_PER_TERRAIN, metavar="N",
+                    help="with --refit-planning: starts from rest simulated on each held-out terrain "
+                         f"(default {REST_STARTS_PER_TERRAIN}; 0: the held-out runs' first poses only)")
+    ap.add_argument("--workers", type=int, default=None, help="simulation workers (default: the profile's)")
     args = ap.parse_args(argv)
     from travlib.profiles import current_profile
 
@@ -154,8 +172,15 @@ def main(argv=None) -> int:
         ap.error(f"profile {current_profile().name!r}: models not trained at the paper profile must be "
                  "marked --provisional WHY")
     if args.refit_planning:
+        spec = None
+        if args.rest_starts:
+            from travlib.sim.dataset import DATASET_KINDS, dataset_spec
+
+            if args.training not in DATASET_KINDS:
+                ap.error("--rest-starts needs a named training dataset (its spec draws the starts)")
+            spec = dataset_spec(args.training, **({} if args.robot is None else {"robot": args.robot}))
         summary = refit_planning(resolve_dataset(args.training, progress=True, robot=args.robot), args.out,
-                                 args.robot)
+                                 args.robot, spec, args.rest_starts, args.workers)
         print(json.dumps(summary, sort_keys=True))
         return 0
     for kind in args.kinds:

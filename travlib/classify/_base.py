@@ -205,12 +205,13 @@ class Model:
         return self._robot_spec
 
     # ------------------------------------------------------------------ cards
-    def _add_planning(self, split) -> None:
+    def _add_planning(self, split, rest_starts=None) -> None:
         """Fit the planning-semantics map of a trained traversability model and put it in the card
-        (``card["planning"]``, :mod:`travlib.classify._planning`); nothing for turnability."""
+        (``card["planning"]``, :mod:`travlib.classify._planning`; ``rest_starts``: a dataset of starts from
+        rest on the held-out terrains, :mod:`travlib.classify._rest_starts`); nothing for turnability."""
         from ._planning import fit_planning
 
-        planning = fit_planning(self, split)
+        planning = fit_planning(self, split, rest_starts=rest_starts)
         if planning is not None:
             self.card["planning"] = planning
 

@@ -52,7 +52,12 @@ Starts from rest (:func:`rest_mask`, ``card["planning"]["from_rest"]``)
     same ``p``, and a map fitted on both (one first pose per run against up to 400 driving samples)
     rates starts from rest as if driving. The first poses of the held-out runs (that are not smooth)
     get their own monotone map, ``card["planning"]["from_rest"]``; the main map is fitted on the
-    driving arrivals. :func:`apply_planning_calibration` with ``from_rest=True`` (the map's
+    driving arrivals. One first pose per run is few (188 at the paper profile for the P3-AT), and a
+    planner's at-rest poses are not a run's random spawn (a turn next to an obstacle leaves the obstacle
+    behind the robot): :func:`fit_planning` with ``rest_starts`` adds a population of starts from rest
+    simulated on the same held-out terrains, half random and half backed against an obstacle
+    (:mod:`travlib.classify._rest_starts`; the shipped cards, ``tools/ship_models.py --refit-planning``),
+    to these strata. :func:`apply_planning_calibration` with ``from_rest=True`` (the map's
     ``move_prob_rest``) applies it; the planning graph (:mod:`travlib.plan._graph`) gives a move out
     of a pose reached by a rotation (or the start) that probability. A smooth patch keeps the
     smooth map either way (a plane is left from rest as surely as driving: the smooth stratum holds
@@ -98,7 +103,9 @@ Card (``card["planning"]``)
     ``min_block`` of those starts are clear ahead, one block of its map, and ``2 * min_block`` are
     not): ``population``, ``relief_max_m``, ``relief_rule``, ``n``, ``positive_fraction``, ``p_min``,
     ``knots_p``, ``knots_q``, ``ece_after``, and from training procedure 8 ``tilt_max_deg``,
-    ``tilt_rule`` and ``p_min_fitted`` (``p_min`` is then 0).
+    ``tilt_rule`` and ``p_min_fitted`` (``p_min`` is then 0); ``rest_starts`` (when fitted with a population
+    of starts from rest): ``population``, ``dataset``, ``config_hash``, ``n``, ``positive_fraction``, and
+    ``n_arrivals`` the held-out arrival samples (``n`` then counts both).
     Without ``from_rest`` the main map is fitted on every arrival that is not smooth, starts included
     (cards before training procedure 6); without ``clear_ahead`` every start from rest that is not
     smooth gets the ``from_rest`` map.
@@ -501,9 +508,14 @@ def arrival_flags(patchset, *, rest: bool = False):
     return (out, first) if rest else out
 
 
-def fit_planning(model, split, *, progress: bool = False) -> dict | None:
+def fit_planning(model, split, *, progress: bool = False, rest_starts=None) -> dict | None:
     """The ``planning`` card entry of a fitted traversability ``model``: its calibrated P on the arrival
     samples of ``split.val_natural`` (the held-out terrains), and the map fitted on them.
+
+    ``rest_starts``: a dataset of starts from rest on the same held-out terrains
+    (:func:`travlib.classify._rest_starts.rest_starts_spec`); its runs' first poses join the held-out runs'
+    first poses in the ``from_rest`` and ``clear_ahead`` strata (and the smooth one where smooth), and the
+    entry's ``rest_starts`` says which dataset, how many and how often they drove off.
 
     ``None`` for a turnability model, a split without 100 held-out arrival samples of both classes, or
     data whose samples do not tell arrivals (:func:`arrival_flags`).
@@ -520,17 +532,45 @@ def fit_planning(model, split, *, progress: bool = False) -> dict | None:
     if len(sel) < 100 or y.all() or not y.any():
         return None
     robot = getattr(model, "robot_spec", None)
+    batches = [(nat.patches, sel)]
+    from_rest = [first[sel]]
+    ys = [y]
+    if rest_starts is not None:
+        from ._rest_starts import rest_start_rows
+
+        rows = rest_start_rows(rest_starts)
+        batches.append((rest_starts.model_patches, rows))
+        from_rest.append(np.ones(len(rows), dtype=bool))
+        ys.append(rest_starts.labels[rows].astype(bool))
     p, relief, ahead, tilt = [], [], [], []
-    for a in range(0, len(sel), 8192):
-        x = nat.patches(sel[a:a + 8192])
-        p.append(model.predict_proba(x))
-        relief.append(patch_relief_m(x))
-        r, t = ahead_relief_m(x, robot, getattr(model, "patch", None), return_tilt=True)
-        ahead.append(r)
-        tilt.append(t)
-    return planning_card(np.concatenate(p), y, split.val_groups, relief_m=np.concatenate(relief),
-                         smooth_relief_m=smooth_relief_m(robot), from_rest=first[sel],
-                         ahead_relief_m=np.concatenate(ahead), ahead_tilt_deg=np.concatenate(tilt))
+    for patches_of, rows in batches:
+        for a in range(0, len(rows), 8192):
+            x = patches_of(rows[a:a + 8192])
+            p.append(model.predict_proba(x))
+            relief.append(patch_relief_m(x))
+            r, t = ahead_relief_m(x, robot, getattr(model, "patch", None), return_tilt=True)
+            ahead.append(r)
+            tilt.append(t)
+    y = np.concatenate(ys)
+    entry = planning_card(np.concatenate(p), y, split.val_groups, relief_m=np.concatenate(relief),
+                          smooth_relief_m=smooth_relief_m(robot), from_rest=np.concatenate(from_rest),
+                          ahead_relief_m=np.concatenate(ahead), ahead_tilt_deg=np.concatenate(tilt))
+    if rest_starts is not None:
+        n_runs = len(ys[0])
+        extra = ys[1]
+        entry["rest_starts"] = {
+            "population": "starts from rest simulated on the held-out terrains, half random, half backed "
+                          "against an obstacle (travlib.classify._rest_starts); their first poses join the "
+                          "held-out runs' in the strata of moves from rest",
+            "dataset": str(rest_starts.meta.get("name")), "config_hash": rest_starts.spec_hash,
+            "n": int(len(extra)), "positive_fraction": float(extra.mean()) if len(extra) else None}
+        entry["n_arrivals"] = int(n_runs)
+        for name in ("from_rest", "clear_ahead"):
+            if name in entry:
+                entry[name]["population"] = entry[name]["population"].replace(
+                    "first pose of each held-out run (at rest)",
+                    "first pose of each held-out run and of each start from rest on those terrains (at rest)")
+    return entry
 
 
 def move_proba(model, p, relief_m=None, *, from_rest=False, ahead_relief_m=None,

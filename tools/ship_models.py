@@ -44,10 +44,16 @@ Simulating the paper-profile datasets when they are not cached takes hours.
 ``--refit-planning`` changes only the shipped traversability model's planning map
 (``card["planning"]``, :mod:`travlib.classify._planning`): it loads the shipped model, fits the
 map on the arrival samples of the same held-out terrains of the profile's ``training`` dataset
-(the split of the model's own config) and on ``--rest-starts N`` starts from rest simulated on
-each of those terrains (default 100, half random, half backed against an obstacle:
+(the split of the model's own config), and with ``--rest-starts N`` on N starts from rest
+simulated on each of those terrains too (half random, half backed against an obstacle:
 :mod:`travlib.classify._rest_starts`; cached like any dataset), and writes model and card,
-network and every other figure unchanged. Training is deterministic (a retrain at the same
+network and every other figure unchanged. The shipped cards are fitted without them (the
+default 0): with 100 per terrain (590 starts for the P3-AT) the from-rest maps were better on
+random and backed spawns of the evaluation terrains (``benchmarks/backed_starts.py``: ECE 0.083
+-> 0.043 backed, 0.069 -> 0.050 random) and worse on the planner's own moves from rest
+(``benchmarks/plan_check_lengths.py``: predicted 0.9853, observed 0.9752 over 1,452 edges, before
+0.9804 / 0.9788; arrival-rate ECE 0.051 -> 0.063): a planner's robot at rest has just turned in
+place, which a spawn has not. Training is deterministic (a retrain at the same
 procedure reproduces the network bit for bit, checked when the planning map was introduced), so
 this gives what a full run gives, in a few minutes instead of 40. A model trained on other data
 (``--training DIR`` ...) or at a smaller profile must be marked ``--provisional "why"``: its card
@@ -161,9 +167,10 @@ def main(argv=None) -> int:
     ap.add_argument("--robot", default=None, help="a registered robot (default: the default robot, p3at)")
     ap.add_argument("--refit-planning", action="store_true",
                     help="only fit the shipped CNN's planning map again (module docstring)")
-    ap.add_argument("--rest-starts", type=int, default=REST_STARTS_PER_TERRAIN, metavar="N",
+    ap.add_argument("--rest-starts", type=int, default=0, metavar="N",
                     help="with --refit-planning: starts from rest simulated on each held-out terrain "
-                         f"(default {REST_STARTS_PER_TERRAIN}; 0: the held-out runs' first poses only)")
+                         f"(default 0: the held-out runs' first poses only; {REST_STARTS_PER_TERRAIN} was "
+                         "measured, module docstring)")
     ap.add_argument("--workers", type=int, default=None, help="simulation workers (default: the profile's)")
     args = ap.parse_args(argv)
     from travlib.profiles import current_profile

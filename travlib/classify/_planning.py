@@ -56,8 +56,10 @@ Starts from rest (:func:`rest_mask`, ``card["planning"]["from_rest"]``)
     planner's at-rest poses are not a run's random spawn (a turn next to an obstacle leaves the obstacle
     behind the robot): :func:`fit_planning` with ``rest_starts`` adds a population of starts from rest
     simulated on the same held-out terrains, half random and half backed against an obstacle
-    (:mod:`travlib.classify._rest_starts`; the shipped cards, ``tools/ship_models.py --refit-planning``),
-    to these strata. :func:`apply_planning_calibration` with ``from_rest=True`` (the map's
+    (:mod:`travlib.classify._rest_starts`; ``tools/ship_models.py --refit-planning --rest-starts N``),
+    to these strata. Measured for the P3-AT, and not shipped: better on spawns, worse on the moves from rest
+    of executed plans (the tool's docstring; a planned robot at rest has just turned in place).
+    :func:`apply_planning_calibration` with ``from_rest=True`` (the map's
     ``move_prob_rest``) applies it; the planning graph (:mod:`travlib.plan._graph`) gives a move out
     of a pose reached by a rotation (or the start) that probability. A smooth patch keeps the
     smooth map either way (a plane is left from rest as surely as driving: the smooth stratum holds

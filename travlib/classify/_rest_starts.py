@@ -22,6 +22,14 @@ The population (:func:`rest_starts_spec`)
     robot at rest, is used (:func:`rest_start_rows`). The same robot, physics, label, patch and
     terrains as the training dataset, and never the evaluation terrains: the maps stay fitted on held-out
     training terrains only.
+
+Measured (P3-AT, paper profile, 100 per terrain: 590 starts, 82 % drove off; not shipped)
+    The ``from_rest`` map went from 3 blocks (top 0.806) to 7 (top 0.927), ``clear_ahead`` from 81
+    starts to 327. On random and backed spawns of the evaluation terrains the from-rest maps' ECE fell
+    (0.069 -> 0.050, 0.083 -> 0.043); on executed plans the moves from rest became optimistic (0.9853
+    predicted, 0.9752 observed over 1,452 edges, where the shipped card has 0.9804 / 0.9788) and the
+    arrival-rate ECE rose from 0.051 to 0.063. A spawn is not a robot that has just turned in place;
+    a population of turns followed by a move is the next thing to try.
 """
 
 from __future__ import annotations

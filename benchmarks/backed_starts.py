@@ -41,9 +41,9 @@ RESULTS = ROOT / "benchmarks" / "results" / "backed_starts.json"
 def terrain_starts(args: tuple[int, int, int]) -> list[dict]:
     """Backed and random starts on evaluation terrain ``index``, simulated and labelled (one worker's
     share)."""
-    from travlib.sim import RunConfig, sample_start_pose, simulate_run
+    from travlib.sim import RunConfig, simulate_run
     from travlib.sim.labels import LabelConfig, start_label
-    from travlib.sim.starts import backed_start_pose
+    from travlib.sim.starts import start_pose_of_kind
     from travlib.terrain import generate_terrain, terrain_set
 
     index, poses, seed = args
@@ -55,12 +55,9 @@ def terrain_starts(args: tuple[int, int, int]) -> list[dict]:
     rows = []
     for _ in range(poses):
         for kind in ("backed", "random"):
-            if kind == "backed":
-                pose, backed = backed_start_pose(hm, config, rng)
-                if not backed:
-                    continue
-            else:
-                pose = sample_start_pose(hm, config, rng)
+            pose = start_pose_of_kind(hm, kind, config, rng)
+            if pose is None:
+                continue
             run = simulate_run(hm, pose, config)
             if run.excluded:
                 continue

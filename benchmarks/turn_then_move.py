@@ -50,8 +50,8 @@ def terrain_moves(args: tuple[str, int, int, int]) -> list[dict]:
     from travlib.plan import CheckConfig
     from travlib.plan._execute import execute_plan
     from travlib.robot_spec import DEFAULT_ROBOT, ROBOTS
-    from travlib.sim import RunConfig, sample_start_pose
-    from travlib.sim.starts import backed_start_pose
+    from travlib.sim import RunConfig
+    from travlib.sim.starts import start_pose_of_kind
 
     kind, index, poses, seed = args
     hm = _terrain(kind, index)
@@ -61,12 +61,9 @@ def terrain_moves(args: tuple[str, int, int, int]) -> list[dict]:
     rows = []
     for i in range(poses):
         start_kind = "backed" if i % 2 else "random"
-        if start_kind == "backed":
-            pose, backed = backed_start_pose(hm, config, rng)
-            if not backed:
-                continue
-        else:
-            pose = sample_start_pose(hm, config, rng)
+        pose = start_pose_of_kind(hm, start_kind, config, rng)
+        if pose is None:
+            continue
         sign = 1.0 if rng.random() < 0.5 else -1.0
         # the graph's headings are multiples of 45 degrees: snap the start, turn by one step
         h0 = round(pose.yaw_rad / (math.pi / 4)) * (math.pi / 4)
@@ -180,8 +177,9 @@ def main() -> None:
                                     for s in ("smooth", "clear_ahead", "from_rest")}}
         print(kind, json.dumps(out[kind]), flush=True)
     out["wall_s"] = round(time.perf_counter() - t0, 1)
-    args.json.parent.mkdir(parents=True, exist_ok=True)
-    args.json.write_text(json.dumps(out, indent=1, sort_keys=True) + "\n")
+    from travlib.cache import write_json
+
+    write_json(args.json, out)
     print(f"wrote {args.json} in {out['wall_s']} s")
 
 

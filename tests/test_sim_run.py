@@ -316,3 +316,17 @@ def test_backed_start_puts_the_rear_against_the_obstacle_behind():
     flat = Heightmap(np.zeros((300, 300), np.float32), 0.02, name="flat")
     pose, backed = backed_start_pose(flat, config, 1, tries=3)    # nothing behind anywhere
     assert not backed
+
+
+def test_start_pose_of_kind_draws_what_the_two_rules_draw():
+    from travlib.sim.starts import backed_start_pose, sample_start_pose, start_pose_of_kind
+
+    z = np.zeros((300, 300), np.float32)
+    z[:, :100] = 0.4
+    hm, config = Heightmap(z, 0.02, name="wall"), RunConfig()
+    assert start_pose_of_kind(hm, "random", config, 3) == sample_start_pose(hm, config, 3)
+    assert start_pose_of_kind(hm, "backed", config, 3) == backed_start_pose(hm, config, 3)[0]
+    flat = Heightmap(np.zeros((300, 300), np.float32), 0.02, name="flat")
+    assert start_pose_of_kind(flat, "backed", config, 1) is None       # no obstacle behind: none
+    with pytest.raises(TravlibError, match="unknown start kind"):
+        start_pose_of_kind(hm, "sideways", config, 1)

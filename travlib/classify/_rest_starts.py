@@ -71,7 +71,7 @@ def rest_starts_spec(spec, groups, n_per_terrain: int = REST_STARTS_PER_TERRAIN,
     ``groups`` of the straight-run training dataset ``spec`` (module docstring): planned runs of ``T + 1``
     s, half random, half backed, from ``default_rng([seed, k])`` on terrain ``k``."""
     from ..sim.dataset import StartSpec, spec_terrains
-    from ..sim.starts import backed_start_pose, sample_start_pose
+    from ..sim.starts import start_pose_of_kind
 
     if spec.mode != "straight" or spec.starts is not None or spec.recorded is not None:
         raise ModelError(f"starts from rest are drawn for a drawn straight-run dataset, not {spec.name!r}")
@@ -83,12 +83,9 @@ def rest_starts_spec(spec, groups, n_per_terrain: int = REST_STARTS_PER_TERRAIN,
     for k in held_out_terrains(spec, groups):
         rng = np.random.default_rng([int(seed), int(k)])
         for i in range(n_per_terrain):
-            if i % 2:
-                pose, backed = backed_start_pose(terrains[k], spec.run, rng)
-                if not backed:
-                    continue
-            else:
-                pose = sample_start_pose(terrains[k], spec.run, rng)
+            pose = start_pose_of_kind(terrains[k], "backed" if i % 2 else "random", spec.run, rng)
+            if pose is None:
+                continue
             starts.append(StartSpec(k, float(pose.x_m), float(pose.y_m), float(pose.yaw_rad), "straight",
                                     duration_s))
     if not starts:

@@ -20,8 +20,8 @@ from ..heightmap import Heightmap
 from ..robot_spec import RobotSpec
 from .run_config import RunConfig, StartPose
 
-__all__ = ["Region", "backed_start_pose", "footprint_fit", "footprint_lattice", "footprint_points",
-           "sample_start_pose"]
+__all__ = ["START_KINDS", "Region", "backed_start_pose", "footprint_fit", "footprint_lattice",
+           "footprint_points", "sample_start_pose", "start_pose_of_kind"]
 
 
 def footprint_lattice(spec: RobotSpec, n_along: int, n_across: int) -> tuple[np.ndarray, np.ndarray]:
@@ -226,3 +226,19 @@ def backed_start_pose(heightmap: Heightmap, config: RunConfig | None = None,
                 return StartPose(float(xs[k]), float(ys[k]), start.yaw_rad), True
         start = sample_start_pose(heightmap, config, rng)
     return start, False
+
+
+#: Kinds of start pose :func:`start_pose_of_kind` draws.
+START_KINDS = ("random", "backed")
+
+
+def start_pose_of_kind(heightmap: Heightmap, kind: str, config: RunConfig | None = None,
+                       rng: int | np.random.Generator | None = None) -> StartPose | None:
+    """A start pose of ``kind``: ``"random"`` (:func:`sample_start_pose`) or ``"backed"`` against an
+    obstacle (:func:`backed_start_pose`; ``None`` when no try found one)."""
+    if kind == "random":
+        return sample_start_pose(heightmap, config, rng)
+    if kind != "backed":
+        raise TravlibError(f"unknown start kind {kind!r}; choose one of {', '.join(START_KINDS)}")
+    pose, backed = backed_start_pose(heightmap, config, rng)
+    return pose if backed else None

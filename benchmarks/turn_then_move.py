@@ -8,7 +8,9 @@ it draws ``--poses`` start poses (half random spawns, :func:`travlib.sim.sample_
 against an obstacle, :func:`travlib.sim.starts.backed_start_pose`), and executes the two-edge path
 *turn by +45 or -45 degrees, then one move of the planning graph* (0.18 m, or 0.25 m on a diagonal
 heading) with the plan checks' follower (:func:`travlib.plan._execute.execute_plan`). A path whose
-turn fails says nothing of the move and is left out; of the others the move succeeded or not.
+turn fails says nothing of the move and is left out, and so is one that ends on the terrain's edge
+margin (a start drawn at the margin whose move takes the robot inside it: the terrain's border, not
+the move); of the others the move succeeded or not.
 
 Each move is rated by the shipped CNN at the pose after the turn, the planner's: ``move`` with the
 shipped card's maps (from rest, the relief ahead and its tilt), ``move_driving`` the map of a robot
@@ -72,7 +74,7 @@ def terrain_moves(args: tuple[str, int, int, int]) -> list[dict]:
         path = np.array([[pose.x_m, pose.y_m, h0], [pose.x_m, pose.y_m, h1],
                          [pose.x_m + step * math.cos(h1), pose.y_m + step * math.sin(h1), h1]])
         out = execute_plan(hm, path, check, config)
-        if out["excluded"]:
+        if out["excluded"] or out["outcome"] == "edge":   # physics failure, or ended on the edge margin
             continue
         turned = out["arrived"] or out["edge_reached"] >= 1
         rows.append({"terrains": kind, "terrain_index": index, "start": start_kind, "x_m": pose.x_m,

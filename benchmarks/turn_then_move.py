@@ -18,7 +18,7 @@ that arrives driving, and, with ``--card FILE`` (e.g. a card refitted with ``--r
 ``git show <commit>:travlib/data/models/p3at_cnn.card.json``), ``move_other`` with that card's planning
 entry. On the held-out terrains the shipped card was fitted on (``--terrains held-out``) and on the
 synthetic evaluation terrains (``--terrains evaluation``, never fitted on); per start kind and per
-stratum of the card (smooth, clear ahead, the rest), with the failed moves' outcomes. About 75 s of 2
+stratum of the card (smooth, clear ahead, the rest), with the failed moves' outcomes. About 40 s of 2
 cores for the defaults. Writes ``benchmarks/results/turn_then_move.json``::
 
     python benchmarks/turn_then_move.py [--terrains held-out evaluation] [--poses 60] [--card FILE]
@@ -96,25 +96,28 @@ def score(rows: list[dict], other: dict | None) -> None:
 
     model = shipped_model("cnn")
     for kind, index in sorted({(r["terrains"], r["terrain_index"]) for r in rows}):
-        hm = _terrain(kind, index)
-        for r in (r for r in rows if (r["terrains"], r["terrain_index"]) == (kind, index)):
-            patch, ok = extract_patches(hm, [r["x_m"]], [r["y_m"]], r["yaw_rad"], model.patch)
-            if not ok[0]:
-                r["p"] = float("nan")
-                continue
-            p = model.predict_proba(patch)
-            relief = patch_relief_m(patch)
-            ahead, tilt = ahead_relief_m(patch, model.robot_spec, model.patch, return_tilt=True)
-            r["p"], r["relief_m"] = float(p[0]), float(relief[0])
-            r["ahead_relief_m"], r["ahead_tilt_deg"] = float(ahead[0]), float(tilt[0])
-            r["move"] = float(move_proba(model, p, relief, from_rest=True, ahead_relief_m=ahead,
-                                         ahead_tilt_deg=tilt)[0])
-            r["move_driving"] = float(move_proba(model, p, relief)[0])
-            r["stratum"] = _stratum(model.card["planning"], p, relief, ahead, tilt)
-            if other is not None:
-                r["move_other"] = float(apply_planning_calibration(other, p, relief, from_rest=True,
-                                                                   ahead_relief_m=ahead,
-                                                                   ahead_tilt_deg=tilt)[0])
+        mine = [r for r in rows if (r["terrains"], r["terrain_index"]) == (kind, index)]
+        x, y, yaw = ([r[c] for r in mine] for c in ("x_m", "y_m", "yaw_rad"))
+        patches, ok = extract_patches(_terrain(kind, index), x, y, yaw, model.patch)
+        for r in (r for r, good in zip(mine, ok, strict=True) if not good):
+            r["p"] = float("nan")
+        mine, patches = [r for r, good in zip(mine, ok, strict=True) if good], patches[ok]
+        if not mine:
+            continue
+        p = model.predict_proba(patches)
+        relief = patch_relief_m(patches)
+        ahead, tilt = ahead_relief_m(patches, model.robot_spec, model.patch, return_tilt=True)
+        move = move_proba(model, p, relief, from_rest=True, ahead_relief_m=ahead, ahead_tilt_deg=tilt)
+        driving = move_proba(model, p, relief)
+        other_move = None if other is None else apply_planning_calibration(
+            other, p, relief, from_rest=True, ahead_relief_m=ahead, ahead_tilt_deg=tilt)
+        for k, r in enumerate(mine):
+            r.update(p=float(p[k]), relief_m=float(relief[k]), ahead_relief_m=float(ahead[k]),
+                     ahead_tilt_deg=float(tilt[k]), move=float(move[k]), move_driving=float(driving[k]),
+                     stratum=_stratum(model.card["planning"], p[k:k + 1], relief[k:k + 1], ahead[k:k + 1],
+                                      tilt[k:k + 1]))
+            if other_move is not None:
+                r["move_other"] = float(other_move[k])
 
 
 def _stratum(planning: dict, p, relief, ahead, tilt) -> str:

@@ -386,7 +386,8 @@ def stratum_mask(entry: dict, p, relief_m, tilt_deg=None) -> np.ndarray:
 
 
 def planning_card(p, y, fitted_on, *, relief_m=None, smooth_relief_m: float | None = None,
-                  from_rest=None, ahead_relief_m=None, ahead_tilt_deg=None, min_block: int = 50) -> dict:
+                  from_rest=None, ahead_relief_m=None, ahead_tilt_deg=None, min_block: int = 50,
+                  rest_population: str = "first pose of each held-out run (at rest)") -> dict:
     """The card's ``planning`` entry (module docstring) fitted on the calibrated ``p`` and labels ``y`` of
     arrival samples; with their ``relief_m`` and the robot's ``smooth_relief_m`` (:func:`smooth_relief_m`),
     a ``smooth`` map when at least ``2 * min_block`` samples are smooth; with ``from_rest`` (bool: which
@@ -397,7 +398,8 @@ def planning_card(p, y, fitted_on, *, relief_m=None, smooth_relief_m: float | No
     its map: a one-class stratum like ``smooth``) and ``2 * min_block`` are not, of both classes (the
     ``from_rest`` map is then fitted on those). With their ``ahead_tilt_deg`` too, clear ground ahead must
     also be gentle (tilted at most :data:`AHEAD_TILT_MAX_DEG`), and the map applies at every ``p``
-    (``p_min`` 0; the lowest ``p`` it was fitted on is ``p_min_fitted``)."""
+    (``p_min`` 0; the lowest ``p`` it was fitted on is ``p_min_fitted``). ``rest_population`` names the starts
+    from rest in those strata's ``population``."""
     p = np.asarray(p, dtype=np.float64)
     y = np.asarray(y, dtype=bool)
     smooth = np.zeros(len(p), dtype=bool)
@@ -430,13 +432,13 @@ def planning_card(p, y, fitted_on, *, relief_m=None, smooth_relief_m: float | No
                            **_stratum_entry(p[smooth], y[smooth], min_block)}
     if rest.any():
         rp, rq = fit_planning_calibration(p[rest], y[rest], min_block=min_block)
-        entry["from_rest"] = {"population": "first pose of each held-out run (at rest), not smooth" +
+        entry["from_rest"] = {"population": f"{rest_population}, not smooth" +
                                             (", not clear ahead" if clear.any() else ""),
                               "n": int(rest.sum()), "positive_fraction": float(y[rest].mean()),
                               "knots_p": [float(v) for v in rp], "knots_q": [float(v) for v in rq]}
     if clear.any():
         gentle = ahead_tilt_deg is not None
-        entry["clear_ahead"] = {"population": "first pose of each held-out run (at rest), not smooth, "
+        entry["clear_ahead"] = {"population": f"{rest_population}, not smooth, "
                                               "clear ahead" + (" and gentle" if gentle else ""),
                                 "relief_max_m": float(smooth_relief_m),
                                 "relief_rule": "RMS deviation from its plane of the ground from the "
@@ -543,7 +545,7 @@ def fit_planning(model, split, *, progress: bool = False, rest_starts=None) -> d
         rows = rest_start_rows(rest_starts)
         batches.append((rest_starts.model_patches, rows))
         from_rest.append(np.ones(len(rows), dtype=bool))
-        ys.append(rest_starts.labels[rows].astype(bool))
+        ys.append(rest_starts.labels[rows])
     p, relief, ahead, tilt = [], [], [], []
     for patches_of, rows in batches:
         for a in range(0, len(rows), 8192):
@@ -553,12 +555,13 @@ def fit_planning(model, split, *, progress: bool = False, rest_starts=None) -> d
             r, t = ahead_relief_m(x, robot, getattr(model, "patch", None), return_tilt=True)
             ahead.append(r)
             tilt.append(t)
-    y = np.concatenate(ys)
-    entry = planning_card(np.concatenate(p), y, split.val_groups, relief_m=np.concatenate(relief),
-                          smooth_relief_m=smooth_relief_m(robot), from_rest=np.concatenate(from_rest),
-                          ahead_relief_m=np.concatenate(ahead), ahead_tilt_deg=np.concatenate(tilt))
+    population = ("first pose of each held-out run (at rest)" if rest_starts is None else
+                  "first pose of each held-out run and of each start from rest on those terrains (at rest)")
+    entry = planning_card(np.concatenate(p), np.concatenate(ys), split.val_groups,
+                          relief_m=np.concatenate(relief), smooth_relief_m=smooth_relief_m(robot),
+                          from_rest=np.concatenate(from_rest), ahead_relief_m=np.concatenate(ahead),
+                          ahead_tilt_deg=np.concatenate(tilt), rest_population=population)
     if rest_starts is not None:
-        n_runs = len(ys[0])
         extra = ys[1]
         entry["rest_starts"] = {
             "population": "starts from rest simulated on the held-out terrains, half random, half backed "
@@ -566,12 +569,7 @@ def fit_planning(model, split, *, progress: bool = False, rest_starts=None) -> d
                           "held-out runs' in the strata of moves from rest",
             "dataset": str(rest_starts.meta.get("name")), "config_hash": rest_starts.spec_hash,
             "n": int(len(extra)), "positive_fraction": float(extra.mean()) if len(extra) else None}
-        entry["n_arrivals"] = int(n_runs)
-        for name in ("from_rest", "clear_ahead"):
-            if name in entry:
-                entry[name]["population"] = entry[name]["population"].replace(
-                    "first pose of each held-out run (at rest)",
-                    "first pose of each held-out run and of each start from rest on those terrains (at rest)")
+        entry["n_arrivals"] = int(len(ys[0]))
     return entry
 
 

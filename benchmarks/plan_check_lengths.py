@@ -21,9 +21,12 @@ above 0.1 and the uniform draw alone gives few long easy paths (:func:`travlib.p
 cached) and writes, per map
 and for both pooled, the per-bin table by predicted probability and by length band (under 10,
 10-20, over 20 m), the arrival-rate ECE, the edges' bias by kind (move, turn; moves also by whether the robot
-starts them driving or at rest, after a rotation) and every failure's
-edge kind and predicted probability, and the same scores with every edge corrected by the
-planner's-choice calibration fitted on the other half of the plans (cross-fitted,
+starts them driving or at rest, after a rotation), every failure's
+edge kind and predicted probability, per bin of path probability and kind of edge the failures
+observed against those the attempted edges predict (:meth:`travlib.plan.PlanCheck.failures_by_path_bin`:
+which edges make a bin of paths arrive more or less often than predicted), and the same scores
+with every edge corrected by the planner's-choice calibration fitted on the other half of the
+plans (cross-fitted,
 :meth:`travlib.plan.PlanCheck.cross_fitted_predictions`), and with every path's product raised to
 the power its arrivals say (:func:`travlib.plan.fit_path_exponent`: the edges' correlation; pooled,
 each map's paths get the exponent fitted on the other two maps' paths), into
@@ -90,6 +93,7 @@ def _summary(check, by: str | None = None) -> dict:
                                                                                    double_precision=4)),
             "failures": {"by_kind": failed["kind"].value_counts().to_dict() if len(failed) else {},
                          "rows": _records(failed)},
+            "failures_by_path_bin": _records(check.failures_by_path_bin()),
             "simulated_min": float(v["sim_time_s"].sum() / 60) if len(v) else 0.0,
             "cross_fitted_correction": corrected, "path_exponent": exponent}
 

@@ -243,6 +243,24 @@ def test_moves_from_rest_are_told_apart():
     assert by.loc["driving", "edges"] == 3 and by.loc["driving", "observed"] == 1.0
 
 
+def test_failures_by_path_bin_count_attempts_failures_and_their_expectation():
+    poses = np.array([[0, 0, 0], [0, 0, math.pi / 4], [0.127, 0.127, math.pi / 4],
+                      [0.254, 0.254, math.pi / 4]])
+    probs = np.array([0.9, 0.95, 0.99])
+    rows = [{"check_id": i, "poses": poses, "edge_probabilities": probs, "arrived": ok,
+             "edge_reached": 2 if ok else reached, "excluded": False, "outcome": "arrived" if ok else "stuck",
+             "predicted": float(np.prod(probs)), "min_edge_probability": 0.9, "length_m": 0.36}
+            for i, (ok, reached) in enumerate([(True, 2), (False, 1), (False, 0), (True, 2)])]
+    t = PlanCheck(pd.DataFrame(rows), {}).failures_by_path_bin().set_index("edge")
+    assert (t["bin_low"] == 0.8).all() and (t["bin_high"] == 0.9).all()   # 0.846: one bin
+    assert t.loc["turn", "attempted"] == 4 and t.loc["turn", "failed"] == 1
+    assert t.loc["turn", "expected_failures"] == pytest.approx(4 * 0.1)
+    assert t.loc["move from rest", "attempted"] == 3 and t.loc["move from rest", "failed"] == 1
+    assert t.loc["move from rest", "expected_failures"] == pytest.approx(3 * 0.05)
+    assert t.loc["move driving", "attempted"] == 2 and t.loc["move driving", "failed"] == 0
+    assert t["failed"].sum() == 2
+
+
 def test_path_exponent_recovers_correlated_edges_and_scores_out_of_sample():
     """Paths whose arrival rate is their product to the power 0.8 (edges that succeed together) give
     back an exponent near 0.8, fitted on the other group's paths."""

@@ -301,6 +301,30 @@ class PlanCheck:
         e = e[e["kind"] == "move"].assign(arrival=lambda d: np.where(d["from_rest"], "from rest", "driving"))
         return _bias(e, "arrival")
 
+    def failures_by_path_bin(self, bins: int = 10) -> pd.DataFrame:
+        """Where a bin of paths gains or loses its calibration: per bin of predicted path probability
+        (the bins of :meth:`calibration`) and kind of edge (``turn``, ``move from rest``, ``move
+        driving``), the ``attempted`` edges, the ``failed`` ones and the failures their probabilities
+        predict (``expected_failures``: the sum of ``1 - p`` over the attempted edges; a robot attempts
+        an edge only if the earlier ones succeeded, so under calibrated edges ``failed -
+        expected_failures`` has mean 0 whatever the path). A bin whose paths arrive more often than
+        predicted shows which kind of edge fails less often than its probability says there.
+        Columns ``bin_low, bin_high, edge, attempted, failed, expected_failures``."""
+        e = self.edge_outcomes()
+        v = self.valid.set_index("check_id")["predicted"]
+        edges = np.linspace(0.0, 1.0, bins + 1)
+        b = np.clip((v.reindex(e["check_id"]).to_numpy(float) * bins).astype(int), 0, bins - 1)  # as in
+        # travlib.metrics.reliability_curve
+        kind = np.where(e["kind"] == "turn", "turn",
+                        np.where(e["from_rest"], "move from rest", "move driving"))
+        e = e.assign(bin=b, edge_kind=kind, failed=~e["succeeded"], expected=1.0 - e["probability"])
+        out = (e.groupby(["bin", "edge_kind"]).agg(attempted=("failed", "size"), failed=("failed", "sum"),
+                                                     expected_failures=("expected", "sum"))
+               .reset_index())
+        out.insert(0, "bin_high", edges[out["bin"] + 1])
+        out.insert(0, "bin_low", edges[out["bin"]])
+        return out.drop(columns="bin").rename(columns={"edge_kind": "edge"}).astype({"failed": int})
+
     def verdict(self, **calibration_kw) -> dict:
         """Whether the paths are calibrated and, if not, what is at fault (chapter 8's reading).
 

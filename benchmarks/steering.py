@@ -16,17 +16,22 @@ It also drives the two size probes of issue 19 (:func:`travlib.plan.size_scenes`
 passage) *steered*: the plan checks' follower (:func:`travlib.plan._execute.execute_plan`) on a path that
 starts 0, 0.15 or 0.3 m off the scene's axis (heading 0 or 15 degrees), rejoins the axis 1.2 m further
 and follows it across, where :func:`travlib.sim.behaviour.crossing_trials` drives straight ahead from
-the same starts. Writes ``benchmarks/results/steering.json``; about 6 minutes of 2 cores::
+the same starts. Writes ``benchmarks/results/steering.json``; about 15 minutes of 2 cores (the 240 Hz runs
+are most of it)::
 
-    python benchmarks/steering.py [--poses 12] [--ratios 0.67 0.33 0 -1] [--seconds 5] [--workers 2]
+    python benchmarks/steering.py [--poses 40] [--ratios 0.67 0.33 0 -1] [--seconds 5] [--workers 2]
 
-Measured (12 poses): the P3-AT reaches a median 0.56 of the no-slip yaw rate at ``a = 0.33`` and 0.48
-with one side stopped (``a = 0``), 0.47 turning in place, but in 4 and 2 of the 12 poses less than a
-quarter of it; without the texture in none (medians 0.56 and 0.56), at 240 Hz with it in 3 and 3: the
-texture, not the 20 Hz step, makes some poses barely steer. Steered, the P3-AT goes through the 60 cm
-passage from both starts on the axis and from none 0.15 or 0.3 m off it (the follower corrects 0.15 m
-of offset by 6 cm over 2 m, with or without texture, and meets the wall's face), the Husky through none;
-the Husky climbs the 10 cm step in 2 of 6 steered runs (4 of 6 driving straight), the P3-AT in none.
+Measured (40 poses; median of the no-slip rate, poses below a quarter of it): the P3-AT at production
+settings 0.63 / 0.38 / 0.39 / 0.50 for ``a`` = 0.67 / 0.33 / 0 / -1, with 10 / 13 / 12 / 6 of 40 poses
+below a quarter; without the ground texture 9 / 7 / 0 / 0 of 40; at 240 Hz with it 6 / 11 / 15 / 9. A
+small speed difference leaves a quarter of the poses nearly straight with or without the texture (a
+dead band of skid steering in this contact model); pivoting on a stopped side and turning in place
+fail only with the texture (a turn in place below a quarter of the no-slip rate misses the turnability
+label's window). The Husky: 9 / 7 / 8 / 0 of 40 at production settings. Steered, the P3-AT goes
+through the 60 cm passage from both starts on the axis and from none 0.15 or 0.3 m off it (the follower
+corrects 0.15 m of offset by 6 cm over 2 m, with or without texture, and meets the wall's face), the
+Husky through none; the Husky climbs the 10 cm step in 2 of 6 steered runs (4 of 6 driving straight),
+the P3-AT in none.
 """
 
 from __future__ import annotations
@@ -104,7 +109,7 @@ def main() -> None:
     from travlib.sim.robots import get_robot
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--poses", type=int, default=12)
+    ap.add_argument("--poses", type=int, default=40)
     ap.add_argument("--ratios", type=float, nargs="+", default=[0.67, 0.33, 0.0, -1.0],
                     help="left tyre speed over right (a in the module docstring)")
     ap.add_argument("--seconds", type=float, default=5.0)

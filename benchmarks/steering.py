@@ -105,7 +105,7 @@ def _summary(values: list[float]) -> dict:
 
 
 def main() -> None:
-    from travlib.sim.behaviour import SIZE_CASES, crossing_trials
+    from travlib.sim.behaviour import CROSSING_OFFSETS_M, CROSSING_YAWS_DEG, SIZE_CASES, crossing_trials
     from travlib.sim.robots import get_robot
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -124,7 +124,7 @@ def main() -> None:
     jobs = [(robot, phys, s, a, args.seconds) for robot in ROBOTS for phys in PHYSICS for a in args.ratios
             for s in starts]
     crossings = [(robot, scene, o, y) for robot in ROBOTS for scene in ("step", "passage")
-                 for o in (0.0, 0.15, 0.3) for y in (0.0, 15.0)]
+                 for o in CROSSING_OFFSETS_M for y in CROSSING_YAWS_DEG]
     with ProcessPoolExecutor(args.workers, mp_context=multiprocessing.get_context("spawn")) as pool:
         ratios = list(pool.map(arc_ratio, jobs, chunksize=4))
         steered = list(pool.map(steered_crossing, crossings))
@@ -133,20 +133,19 @@ def main() -> None:
                                 "width_m": get_robot(r).width_m,
                                 "drive_speed_mps": get_robot(r).scaled.drive_speed_mps} for r in ROBOTS},
                  "yaw_rate_over_no_slip": {}}
-    it = iter(ratios)
     rates = out["yaw_rate_over_no_slip"]
-    for robot in ROBOTS:
-        for phys in PHYSICS:
-            for a in args.ratios:
-                vals = [next(it) for _ in starts]
-                rates.setdefault(robot, {}).setdefault(phys, {})[f"{a:g}"] = _summary(vals)
-    it = iter(steered)
+    by_case: dict = {}
+    for (robot, phys, _, a, _), ratio in zip(jobs, ratios, strict=True):
+        by_case.setdefault((robot, phys, f"{a:g}"), []).append(ratio)
+    for (robot, phys, a), vals in by_case.items():
+        rates.setdefault(robot, {}).setdefault(phys, {})[a] = _summary(vals)
     out["steered_crossing"] = {}
-    for robot in ROBOTS:
-        for scene in ("step", "passage"):
-            rows = [dict(next(it), offset_m=o, yaw_deg=y) for o in (0.0, 0.15, 0.3) for y in (0.0, 15.0)]
-            out["steered_crossing"].setdefault(scene, {})[robot] = {
-                "arrived": sum(r["outcome"] == "arrived" for r in rows), "trials": len(rows), "runs": rows}
+    for (robot, scene, o, y), run in zip(crossings, steered, strict=True):
+        cell = out["steered_crossing"].setdefault(scene, {}).setdefault(robot, {"arrived": 0, "trials": 0,
+                                                                                "runs": []})
+        cell["runs"].append(dict(run, offset_m=o, yaw_deg=y))
+        cell["trials"] += 1
+        cell["arrived"] += run["outcome"] == "arrived"
     out["straight_crossing"] = {c.name: crossing_trials(c, ROBOTS, workers=args.workers)
                                 .to_dict(orient="index") for c in (SIZE_CASES[0], SIZE_CASES[2])}
     out["wall_s"] = round(time.perf_counter() - t0, 1)

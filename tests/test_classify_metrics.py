@@ -82,6 +82,15 @@ def test_ece_and_reliability():
     assert c["count"].sum() == len(p) and np.allclose(c["positive_rate"], c["mean_predicted"], atol=0.01)
 
 
+def test_probability_bins_are_the_reliability_curves():
+    from travlib.metrics import probability_bin
+
+    assert probability_bin([0.0, 0.05, 0.1, 0.3, 0.999, 1.0], 10).tolist() == [0, 0, 1, 3, 9, 9]
+    p = np.random.default_rng(4).random(1000)
+    counts = np.bincount(probability_bin(p, 7), minlength=7)
+    assert np.array_equal(counts, reliability_curve(np.ones(len(p), bool), p, 7)["count"])
+
+
 def test_temperature_recovers_the_true_scale():
     rng = np.random.default_rng(3)
     z = rng.normal(0, 3, 100_000)

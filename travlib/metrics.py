@@ -49,13 +49,19 @@ def auc(y: np.ndarray, p: np.ndarray, weights: np.ndarray | None = None) -> floa
     return float(roc_auc_score(y, p, sample_weight=weights))
 
 
+def probability_bin(p, n_bins: int = N_BINS) -> np.ndarray:
+    """Index of the equal-width bin of ``[0, 1]`` each probability falls in (1 in the last bin), the
+    bins of :func:`reliability_curve`."""
+    return np.clip((np.asarray(p, dtype=np.float64) * n_bins).astype(int), 0, n_bins - 1)
+
+
 def reliability_curve(y: np.ndarray, p: np.ndarray, n_bins: int = N_BINS,
                       weights: np.ndarray | None = None) -> dict:
     """Per equal-width bin of ``p``: mean prediction, observed positive rate and weight (count)."""
     y = np.asarray(y, dtype=np.float64)
     p = np.asarray(p, dtype=np.float64)
     w = np.ones_like(p) if weights is None else np.asarray(weights, dtype=np.float64)
-    b = np.clip((p * n_bins).astype(int), 0, n_bins - 1)
+    b = probability_bin(p, n_bins)
     count = np.bincount(b, weights=w, minlength=n_bins)
     with np.errstate(invalid="ignore", divide="ignore"):
         mean_p = np.bincount(b, weights=w * p, minlength=n_bins) / count

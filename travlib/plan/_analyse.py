@@ -11,7 +11,7 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
-from ..metrics import reliability_curve, wilson_interval
+from ..metrics import probability_bin, reliability_curve, wilson_interval
 from ._graph import is_turn
 
 __all__ = ["LENGTH_BANDS_M", "PlanCheck", "apply_choice_calibration", "arrival_calibration",
@@ -141,6 +141,12 @@ def fit_path_exponent(predicted, arrived, bounds=(0.2, 2.0)) -> float:
         return -float(np.sum(np.where(y, np.log(q), np.log1p(-q))))
 
     return float(minimize_scalar(nll, bounds=bounds, method="bounded").x)
+
+
+def _move_start(edges: pd.DataFrame) -> np.ndarray:
+    """How the robot starts each edge of :meth:`PlanCheck.edge_outcomes`: ``"from rest"`` (the path's
+    first edge or one after a rotation) or ``"driving"``."""
+    return np.where(edges["from_rest"], "from rest", "driving")
 
 
 def _bias(edges: pd.DataFrame, by: str) -> pd.DataFrame:
@@ -298,7 +304,7 @@ class PlanCheck:
         ``"driving"``: after a move; ``"from rest"``: the path's first edge or one after a rotation,
         the state a turn in place leaves)."""
         e = self.edge_outcomes()
-        e = e[e["kind"] == "move"].assign(arrival=lambda d: np.where(d["from_rest"], "from rest", "driving"))
+        e = e[e["kind"] == "move"].assign(arrival=_move_start)
         return _bias(e, "arrival")
 
     def failures_by_path_bin(self, bins: int = 10) -> pd.DataFrame:
@@ -313,10 +319,8 @@ class PlanCheck:
         e = self.edge_outcomes()
         v = self.valid.set_index("check_id")["predicted"]
         edges = np.linspace(0.0, 1.0, bins + 1)
-        b = np.clip((v.reindex(e["check_id"]).to_numpy(float) * bins).astype(int), 0, bins - 1)  # as in
-        # travlib.metrics.reliability_curve
-        kind = np.where(e["kind"] == "turn", "turn",
-                        np.where(e["from_rest"], "move from rest", "move driving"))
+        b = probability_bin(v.reindex(e["check_id"]).to_numpy(float), bins)
+        kind = np.where(e["kind"] == "turn", "turn", "move " + _move_start(e))
         e = e.assign(bin=b, edge_kind=kind, failed=~e["succeeded"], expected=1.0 - e["probability"])
         out = (e.groupby(["bin", "edge_kind"]).agg(attempted=("failed", "size"), failed=("failed", "sum"),
                                                      expected_failures=("expected", "sum"))

@@ -35,9 +35,9 @@ from ..heightmap import Heightmap
 from .robots import get_robot
 from .run import RunConfig, simulate_run
 
-__all__ = ["BEHAVIOUR_CASES", "GLANCING_WALL_M", "SIZE_CASES", "BehaviourCase", "behaviour_strip",
-           "behaviour_table", "crossing_trials", "glancing_wall", "hole_balance", "robot_behaviour",
-           "robots_table", "strip_shift_m", "turn_behaviour"]
+__all__ = ["BEHAVIOUR_CASES", "CROSSING_OFFSETS_M", "CROSSING_YAWS_DEG", "GLANCING_WALL_M", "SIZE_CASES",
+           "BehaviourCase", "behaviour_strip", "behaviour_table", "crossing_trials", "glancing_wall",
+           "hole_balance", "robot_behaviour", "robots_table", "strip_shift_m", "turn_behaviour"]
 
 _RES_M = 0.02
 _X_M = (np.arange(300) + 0.5) * _RES_M  # a 6 m strip
@@ -225,7 +225,12 @@ def turn_behaviour(config: RunConfig | None = None, trials: int = 4) -> dict:
     return out
 
 
-def crossing_trials(case: BehaviourCase, robots, offsets_m=(0.0, 0.15, 0.3), yaws_deg=(0.0, 15.0),
+#: Start offsets from the centre line [m] and headings [deg] of :func:`crossing_trials`.
+CROSSING_OFFSETS_M = (0.0, 0.15, 0.3)
+CROSSING_YAWS_DEG = (0.0, 15.0)
+
+
+def crossing_trials(case: BehaviourCase, robots, offsets_m=CROSSING_OFFSETS_M, yaws_deg=CROSSING_YAWS_DEG,
                     workers: int = 1):
     """How often each robot gets past ``case`` from several starts (offsets from the centre line [m]
     times headings [deg]): a :class:`pandas.DataFrame` of ``crossed`` (count), ``trials`` and the

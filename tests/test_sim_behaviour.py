@@ -62,3 +62,22 @@ def test_the_two_robots_part_ways_on_a_step_and_a_passage():
     assert outcome == {("p3at", "10 cm step"): "stalled", ("p3at", "60 cm passage"): "crossed",
                        ("husky", "10 cm step"): "crossed", ("husky", "60 cm passage"): "stalled"}
     assert strip_shift_m("p3at") == 0.0 and behaviour_strip(step, "husky").width_m > 6.0
+
+
+def test_friction_pyramid_steers_alike_whatever_the_world_heading():
+    """pybullet's default friction cone steers the robot by its heading in the world (90-degree
+    period); the pyramid (``friction_cone=False``) does not; ``True`` is pybullet's default, and the
+    setting does not leak from one run into the next (the cone is measured again after the pyramid)."""
+    from travlib.sim import PhysicsConfig, RunConfig
+    from travlib.sim.behaviour import steering_response
+
+    smooth = dict(ground_roughness_m=0.0)
+    table = steering_response({"cone": RunConfig(physics=PhysicsConfig(**smooth)),
+                               "pyramid": RunConfig(physics=PhysicsConfig(**smooth, friction_cone=False)),
+                               "cone again": RunConfig(physics=PhysicsConfig(**smooth, friction_cone=True))},
+                              headings_deg=(15, 75), duration_s=3.0)
+    assert list(table.index) == [15.0, 75.0] and table.index.name == "world heading [deg]"
+    cone, pyramid = table["cone"], table["pyramid"]
+    assert cone[15.0] - cone[75.0] > 0.4, table
+    assert abs(pyramid[15.0] - pyramid[75.0]) < 0.25 and pyramid.min() > 0.5, table
+    assert (table["cone again"] == cone).all()

@@ -156,3 +156,14 @@ def test_simulator_owns_its_client():
     assert b.closed
     with pytest.raises(TravlibError, match="closed"):
         b.reset(PhysicsConfig())
+
+
+def test_friction_cone_field_keeps_the_hashes_of_older_configs():
+    from travlib.config import config_hash
+
+    assert "friction_cone" not in PhysicsConfig().to_dict()
+    assert config_hash(PhysicsConfig(friction_cone=None)) == config_hash(PhysicsConfig())
+    pyramid = PhysicsConfig(friction_cone=False)
+    assert PhysicsConfig.from_dict(pyramid.to_dict()) == pyramid
+    assert config_hash(pyramid) != config_hash(PhysicsConfig())
+

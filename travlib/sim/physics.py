@@ -6,9 +6,9 @@ Plain values only (no pybullet): run configs, dataset specs and robot files hold
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
-from ..config import from_plain_dict, to_dict
+from ..config import OMIT_IF_NONE, from_plain_dict, to_dict
 from ..errors import TravlibError, require_positive
 from ..robot_spec import WHEEL_SHAPES
 
@@ -100,6 +100,15 @@ class PhysicsConfig:
     ground_texture_seed : int
         Mixed into the texture's seed: another value draws another texture of the same
         statistics (how much an outcome owes to the texture, chapter 4).
+    friction_cone : bool or None
+        Bullet's friction model of a contact (pybullet's ``enableConeFriction``): ``None`` or
+        ``True`` its default, the friction cone; ``False`` the two-direction friction pyramid.
+        With the cone, the P3-AT's tyres (anisotropic friction) steer according to the robot's
+        heading in the *world*: on smooth flat ground, with its sides' tyre speeds 0.33 : 1, it
+        turns at 0.93 of the no-slip rate heading 15 degrees and at 0.17 heading 75 (a 90-degree
+        period: the friction directions are the world's axes; bullet3 issue 2590), where the
+        pyramid gives 0.63 to 0.79 (``benchmarks/steering_candidates.py``, chapter 4). ``None``
+        keeps the hashes of the configs made before the field existed.
     """
 
     timestep_s: float = 1.0 / 20.0
@@ -114,6 +123,7 @@ class PhysicsConfig:
     ground_roughness_m: float = 0.003
     ground_texture_length_m: float = 0.04
     ground_texture_seed: int = 0
+    friction_cone: bool | None = field(default=None, metadata={OMIT_IF_NONE: True})
 
     def __post_init__(self) -> None:
         for name in ("timestep_s", "settle_timestep_s", "contact_breaking_threshold_m"):

@@ -102,6 +102,7 @@ class Simulator:
             numSolverIterations=int(physics.solver_iterations),
             deterministicOverlappingPairs=1,
             contactBreakingThreshold=physics.contact_breaking_threshold_m,
+            enableConeFriction=0 if physics.friction_cone is False else 1,   # 1: pybullet's default
         )
 
     def add_terrain(self, grid: TerrainGrid) -> int:

@@ -25,7 +25,9 @@ Measured (40 poses; median of the no-slip rate, poses below a quarter of it): th
 settings 0.63 / 0.38 / 0.39 / 0.50 for ``a`` = 0.67 / 0.33 / 0 / -1, with 10 / 13 / 12 / 6 of 40 poses
 below a quarter; without the ground texture 9 / 7 / 0 / 0 of 40; at 240 Hz with it 6 / 11 / 15 / 9. A
 small speed difference leaves a quarter of the poses nearly straight with or without the texture (a
-dead band of skid steering in this contact model); pivoting on a stopped side and turning in place
+dead band of skid steering in this contact model: pybullet's default friction cone steers the robot by
+its heading in the world, ``benchmarks/steering_candidates.py`` measures the friction pyramid and a
+compliant tyre instead); pivoting on a stopped side and turning in place
 fail only with the texture (a turn in place below a quarter of the no-slip rate misses the turnability
 label's window). The Husky: 9 / 7 / 8 / 0 of 40 at production settings. Steered, the P3-AT goes
 through the 60 cm passage from both starts on the axis and from none 0.15 or 0.3 m off it (the follower

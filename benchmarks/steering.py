@@ -71,17 +71,11 @@ def _flat():
 
 def arc_ratio(args: tuple) -> float:
     """Yaw rate after the first second under tyre speeds ``(a v, v)``, over the no-slip rate."""
-    from travlib.sim import RunConfig, simulate_run
+    from travlib.sim import RunConfig
+    from travlib.sim.behaviour import yaw_rate_ratio
 
     robot, physics, start, a, seconds = args
-    config = RunConfig(robot=robot, max_duration_s=1.0 + seconds, physics=_physics(physics))
-    spec = config.robot_spec
-    v = spec.scaled.drive_speed_mps
-    res = simulate_run(_flat(), start, config, mode="follow", controller=lambda row: (a * v, v))
-    t, yaw = res.poses["t_s"].to_numpy(), np.unwrap(res.poses["yaw_rad"].to_numpy())
-    late = t > 1.0
-    rate = float(np.polyfit(t[late], yaw[late], 1)[0]) if late.sum() > 2 else math.nan
-    return rate / ((v - a * v) / spec.track_width_m)
+    return yaw_rate_ratio(RunConfig(robot=robot, physics=_physics(physics)), start, a, 1.0 + seconds, _flat())
 
 
 def steered_crossing(args: tuple) -> dict:

@@ -79,17 +79,13 @@ def _physics(name: str):
 def arc_ratio(args: tuple) -> float:
     """Yaw rate after the first second under tyre speeds ``(a v, v)``, over the no-slip rate."""
     from travlib.heightmap import Heightmap
-    from travlib.sim import RunConfig, simulate_run
+    from travlib.sim import RunConfig
+    from travlib.sim.behaviour import yaw_rate_ratio
 
     name, start, a, seconds = args
     flat = Heightmap(np.zeros((400, 400), np.float32), 0.02, name="flat-8m")
-    config = RunConfig(robot=_robot(name), max_duration_s=1.0 + seconds, physics=_physics(name))
-    v = config.robot_spec.scaled.drive_speed_mps
-    res = simulate_run(flat, start, config, mode="follow", controller=lambda row: (a * v, v))
-    t, yaw = res.poses["t_s"].to_numpy(), np.unwrap(res.poses["yaw_rad"].to_numpy())
-    late = t > 1.0
-    rate = float(np.polyfit(t[late], yaw[late], 1)[0]) if late.sum() > 2 else math.nan
-    return rate / ((v - a * v) / config.robot_spec.track_width_m)
+    config = RunConfig(robot=_robot(name), physics=_physics(name))
+    return yaw_rate_ratio(config, start, a, 1.0 + seconds, flat)
 
 
 def probe_crossing(args: tuple) -> bool:

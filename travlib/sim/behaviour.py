@@ -38,7 +38,7 @@ from .run import RunConfig, simulate_run
 __all__ = ["BEHAVIOUR_CASES", "CROSSING_OFFSETS_M", "CROSSING_YAWS_DEG", "GLANCING_WALL_M", "SIZE_CASES",
            "BehaviourCase", "behaviour_strip", "behaviour_table", "crossing_trials", "glancing_wall",
            "hole_balance", "robot_behaviour", "robots_table", "steering_response", "strip_shift_m",
-           "turn_behaviour"]
+           "turn_behaviour", "yaw_rate_ratio"]
 
 _RES_M = 0.02
 _X_M = (np.arange(300) + 0.5) * _RES_M  # a 6 m strip
@@ -339,33 +339,46 @@ def hole_balance(configs: dict | None = None, duration_s: float = 16.0):
     return pd.DataFrame(rows).T
 
 
+
+def yaw_rate_ratio(config: RunConfig, start, speed_ratio: float, duration_s: float = 4.0,
+                   ground: Heightmap | None = None) -> float:
+    """The robot's yaw rate under tyre speeds ``(speed_ratio v, v)`` over the no-slip rate.
+
+    ``v`` is ``config``'s robot's drive speed; the robot starts at ``start`` (``(x_m, y_m, yaw_rad)``)
+    on ``ground`` (default: flat, 4 m x 4 m at 2 cm/px) and drives for ``duration_s`` [s]; the rate is
+    the slope of its yaw after the first second, the no-slip rate ``(1 - speed_ratio) v /
+    track_width`` (``speed_ratio = -1``: a turn in place). NaN if the run ended within 1.1 s.
+    """
+    ground = ground if ground is not None else _flat_ground()
+    cfg = replace(config, max_duration_s=float(duration_s))
+    v, b = cfg.robot_spec.scaled.drive_speed_mps, cfg.robot_spec.track_width_m
+    res = simulate_run(ground, start, cfg, mode="follow", controller=lambda pose: (speed_ratio * v, v))
+    t, yaw = res.poses["t_s"].to_numpy(), np.unwrap(res.poses["yaw_rad"].to_numpy())
+    late = t > 1.0
+    rate = float(np.polyfit(t[late], yaw[late], 1)[0]) if late.sum() > 2 else math.nan
+    return rate / ((1.0 - speed_ratio) * v / b)
+
+
+def _flat_ground() -> Heightmap:
+    return Heightmap(np.zeros((200, 200), np.float32), _RES_M, name="flat-4m")
+
+
 def steering_response(configs: dict, headings_deg=tuple(range(0, 90, 15)), speed_ratio: float = 0.33,
                       duration_s: float = 4.0):
     """How much the robot turns when its sides drive at different speeds, by world heading.
 
-    On a flat 4 m x 4 m heightmap, from its centre heading each of ``headings_deg`` [deg], the robot
-    drives with tyre speeds ``(speed_ratio v, v)`` (``v`` its drive speed) for ``duration_s`` [s]; the
-    value is its yaw rate after the first second over the no-slip rate ``(1 - speed_ratio) v /
-    track_width``. ``configs`` maps names to :class:`RunConfig` (their physics, e.g. the friction
-    model: :class:`~travlib.sim.physics.PhysicsConfig` ``friction_cone``). A heading-independent
-    contact gives one value for every heading; rows are headings, columns the configs.
+    On a flat 4 m x 4 m heightmap, from its centre heading each of ``headings_deg`` [deg]:
+    :func:`yaw_rate_ratio` with each of ``configs`` (names to :class:`RunConfig`: their physics, e.g.
+    the friction model, :class:`~travlib.sim.physics.PhysicsConfig` ``friction_cone``). A
+    heading-independent contact gives one value for every heading; rows are headings, columns the
+    configs.
     """
     import pandas as pd
 
-    flat = Heightmap(np.zeros((200, 200), np.float32), _RES_M, name="flat-4m")
-    rows = {}
-    for h in headings_deg:
-        row = {}
-        for name, cfg in configs.items():
-            cfg = replace(cfg, max_duration_s=float(duration_s))
-            v, b = cfg.robot_spec.scaled.drive_speed_mps, cfg.robot_spec.track_width_m
-            res = simulate_run(flat, (2.0, 2.0, math.radians(h)), cfg, mode="follow",
-                               controller=lambda pose, v=v: (speed_ratio * v, v))
-            t, yaw = res.poses["t_s"].to_numpy(), np.unwrap(res.poses["yaw_rad"].to_numpy())
-            late = t > 1.0
-            rate = float(np.polyfit(t[late], yaw[late], 1)[0]) if late.sum() > 2 else math.nan
-            row[name] = rate / ((1.0 - speed_ratio) * v / b)
-        rows[float(h)] = row
-    out = pd.DataFrame(rows).T
+    ground = _flat_ground()
+    out = pd.DataFrame({float(h): {name: yaw_rate_ratio(cfg, (2.0, 2.0, math.radians(h)), speed_ratio,
+                                                        duration_s, ground)
+                                   for name, cfg in configs.items()}
+                        for h in headings_deg}).T
     out.index.name = "world heading [deg]"
     return out

@@ -78,19 +78,25 @@ def arc_ratio(args: tuple) -> float:
     return yaw_rate_ratio(RunConfig(robot=robot, physics=_physics(physics)), start, a, 1.0 + seconds, _flat())
 
 
-def steered_crossing(args: tuple) -> dict:
+def crossing(run_config, scene: str, offset_m: float, yaw_deg: float) -> dict:
     """One size scene crossed by the plan checks' follower from one start (module docstring)."""
     from travlib.plan import CheckConfig
     from travlib.plan._execute import execute_plan
     from travlib.plan._size_probes import size_scenes
-    from travlib.sim import RunConfig
 
-    robot, scene, offset_m, yaw_deg = args
     hm = size_scenes()[scene]
     yc = hm.height_m / 2
     poses = np.array([[2.0, yc + offset_m, math.radians(yaw_deg)], [3.2, yc, 0.0], [7.5, yc, 0.0]])
-    r = execute_plan(hm, poses, CheckConfig(), run_config=RunConfig(robot=robot))
+    r = execute_plan(hm, poses, CheckConfig(), run_config=run_config)
     return {"outcome": r["outcome"] or r["end_reason"], "x_end_m": round(float(r["trajectory"][-1, 1]), 3)}
+
+
+def steered_crossing(args: tuple) -> dict:
+    """:func:`crossing` of ``(robot, scene, offset_m, yaw_deg)`` with production physics."""
+    from travlib.sim import RunConfig
+
+    robot, scene, offset_m, yaw_deg = args
+    return crossing(RunConfig(robot=robot), scene, offset_m, yaw_deg)
 
 
 def _summary(values: list[float]) -> dict:

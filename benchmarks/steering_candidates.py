@@ -42,6 +42,7 @@ from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
+from steering import _flat, crossing  # the same flat ground and steered crossings
 
 ROOT = Path(__file__).resolve().parents[1]
 RESULTS = ROOT / "benchmarks" / "results" / "steering_candidates.json"
@@ -78,30 +79,22 @@ def _physics(name: str):
 
 def arc_ratio(args: tuple) -> float:
     """Yaw rate after the first second under tyre speeds ``(a v, v)``, over the no-slip rate."""
-    from travlib.heightmap import Heightmap
     from travlib.sim import RunConfig
     from travlib.sim.behaviour import yaw_rate_ratio
 
     name, start, a, seconds = args
-    flat = Heightmap(np.zeros((400, 400), np.float32), 0.02, name="flat-8m")
     config = RunConfig(robot=_robot(name), physics=_physics(name))
-    return yaw_rate_ratio(config, start, a, 1.0 + seconds, flat)
+    return yaw_rate_ratio(config, start, a, 1.0 + seconds, _flat())
 
 
 def probe_crossing(args: tuple) -> bool:
     """One size scene crossed by the plan checks' follower from one start: did it arrive?"""
-    from travlib.plan import CheckConfig
-    from travlib.plan._execute import execute_plan
-    from travlib.plan._size_probes import size_scenes
     from travlib.sim import RunConfig
 
     name, robot, scene, offset_m, yaw_deg = args
     spec = _robot(name) if robot == "p3at" else robot
-    hm = size_scenes()[scene]
-    yc = hm.height_m / 2
-    poses = np.array([[2.0, yc + offset_m, math.radians(yaw_deg)], [3.2, yc, 0.0], [7.5, yc, 0.0]])
-    r = execute_plan(hm, poses, CheckConfig(), run_config=RunConfig(robot=spec, physics=_physics(name)))
-    return r["outcome"] == "arrived"
+    run = RunConfig(robot=spec, physics=_physics(name))
+    return crossing(run, scene, offset_m, yaw_deg)["outcome"] == "arrived"
 
 
 def _agreement(rep: dict) -> dict:

@@ -402,3 +402,32 @@ def test_wall_contacts_tell_what_the_robot_did(tmp_path):
     assert c["incidence_deg"].between(70, 80).all()
     table = wall_contact_table({"these": c})
     assert table.loc["these", "contacts"] == 4 and table.loc["these", "turned in"] == 0.25
+
+
+def _candidate(below: int, agree: float) -> dict:
+    gazebo = {"run_agreement": agree, "run_agreement_per_terrain": {"steps1": agree - 0.1}}
+    return {"steering": {a: {"below_quarter": below} for a in ("0.33", "0", "-1")},
+            "gazebo_straight": gazebo, "gazebo_turn": {"run_agreement": agree + 0.01},
+            "hole_largest_roll_deg": 10.5,
+            "probes_arrived": {"husky step": 6, "p3at passage": 2, "husky passage": 0, "p3at step": 0}}
+
+
+def test_steering_candidates_table_puts_production_first():
+    from travlib.recorded import steering_candidates_table
+
+    table = steering_candidates_table({"candidates": {"lateral 0.3": _candidate(4, 0.83),
+                                                      "production": _candidate(8, 0.84)}})
+    assert list(table.index) == ["production", "lateral 0.3"]
+    assert table.loc["production", "below 1/4, a = -1"] == 8 and table["below 1/4, a = -1"].dtype.kind == "i"
+    assert table.loc["lateral 0.3", "Gazebo turns agree"] == pytest.approx(0.84)
+    assert table.loc["production", "Husky over 10 cm step (of 6)"] == 6
+
+
+def test_turn_physics_table_by_training_and_scoring_physics():
+    from travlib.recorded import turn_physics_table
+
+    row = {"evaluation_turn": {"auc": 0.857, "auc_ci": [0.808, 0.899]}}
+    table = turn_physics_table({"scores": {"model production, data candidate": row,
+                                           "model candidate, data candidate": row}})
+    assert table.index.names == ["turn CNN trained on", "scored on"]
+    assert table.loc[("production", "candidate"), "evaluation_turn"] == "0.857 [0.808, 0.899]"

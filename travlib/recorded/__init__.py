@@ -19,7 +19,16 @@ from ._height import HeightFit, fit_height_scale, wheel_rest_height_m
 from ._import import FORMATS, ImportReport, import_runs, imported_runs, read_runs, turn_window_for
 from ._paper import LANDING_S, ROW_PERIOD_S, read_paper_gazebo
 from ._replay import load_report, replay
-from ._report import drive_table, fit_table, paper_runs_table, parting_runs, plot_replay_pairs, replay_table
+from ._report import (
+    drive_table,
+    fit_table,
+    paper_runs_table,
+    parting_runs,
+    plot_replay_pairs,
+    replay_table,
+    steering_candidates_table,
+    turn_physics_table,
+)
 from ._shipped import (
     PAPER_START_S,
     PAPER_TERRAINS,
@@ -40,6 +49,7 @@ __all__ = ["cached_replay", "compare", "DEFAULT_PARAMS", "drive_table", "fit_tab
            "paper_runs_table", "PAPER_START_S", "PAPER_TERRAINS", "PAPER_TURN_TERRAINS", "parting_runs",
            "plot_replay_pairs", "POSE_COLUMNS", "read_paper_gazebo", "read_runs", "read_table",
            "RecordedRun", "replay", "replay_table", "ReplayReport", "ReplayRules", "REPORT_KEYS",
-           "robot_file", "ROW_PERIOD_S", "RUN_MODES", "Skipped", "TABLE_COLUMNS",
+           "robot_file", "ROW_PERIOD_S", "RUN_MODES", "Skipped", "steering_candidates_table", "TABLE_COLUMNS",
+           "turn_physics_table",
            "turn_window_for", "wheel_rest_height_m", "write_fit", "write_table", "WALL_OUTCOMES",
            "wall_contact_table", "wall_contacts"]

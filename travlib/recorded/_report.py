@@ -92,6 +92,39 @@ def drive_table(drive: dict) -> pd.DataFrame:
     return pd.DataFrame(rows).T
 
 
+
+def steering_candidates_table(results: dict) -> pd.DataFrame:
+    """``benchmarks/results/steering_candidates.json`` as a table, production first: per tyre contact,
+    the flat-ground poses below a quarter of the no-slip yaw rate at each speed ratio ``a``, the Gazebo
+    runs whose outcome agrees (straight, turns, steps1), the hole's largest roll and the size probes'
+    arrivals (of 6 steered starts)."""
+    cands = results["candidates"]
+    rows = {}
+    for name in sorted(cands, key=lambda n: n != "production"):
+        r = cands[name]
+        below = {f"below 1/4, a = {a}": r["steering"][a]["below_quarter"] for a in ("0.33", "0", "-1")}
+        rows[name] = {**below,
+                      "Gazebo straight runs agree": r["gazebo_straight"]["run_agreement"],
+                      "Gazebo turns agree": r["gazebo_turn"]["run_agreement"],
+                      "steps1 runs agree": r["gazebo_straight"]["run_agreement_per_terrain"]["steps1"],
+                      "hole: largest roll [deg]": r["hole_largest_roll_deg"],
+                      "Husky over 10 cm step (of 6)": r["probes_arrived"]["husky step"],
+                      "P3-AT through 60 cm (of 6)": r["probes_arrived"]["p3at passage"]}
+    return pd.DataFrame.from_dict(rows, orient="index").round(3)
+
+
+def turn_physics_table(results: dict) -> pd.DataFrame:
+    """``benchmarks/results/turn_physics.json`` as a table: the AUC [95 % interval] of the turn CNN
+    trained on each physics setting's turns, scored on each setting's evaluation sets."""
+    rows = {}
+    for key, row in results["scores"].items():
+        trained, scored = key.removeprefix("model ").split(", data ")
+        rows[(trained, scored)] = {d: f"{v['auc']:.3f} [{v['auc_ci'][0]:.3f}, {v['auc_ci'][1]:.3f}]"
+                                   for d, v in row.items()}
+    out = pd.DataFrame(rows).T
+    out.index.names = ["turn CNN trained on", "scored on"]
+    return out
+
 def parting_runs(replay_dir, n: int = 4) -> pd.DataFrame:
     """Up to ``n`` replayed runs where the two robots' outcomes differ (both kinds of disagreement,
     largest final distance first), from a replay folder's ``replay_runs.parquet``."""

@@ -118,8 +118,27 @@ def test_robot_file_round_trip_toml_and_yaml(tmp_path):
     assert RunConfig(robot=str(path)).robot == spec               # ... and a config holds its values
 
 
+def test_a_robots_friction_model_fills_the_physics_it_leaves_open(tmp_path):
+    from travlib.config import config_hash
+
+    assert get_robot("p3at").friction_cone is None and get_robot("husky").friction_cone is False
+    assert "friction_cone" not in get_robot("p3at").to_dict()           # the P3-AT's hashes are kept
+    p3at, husky = RunConfig(), RunConfig(robot="husky")
+    assert p3at.physics == PhysicsConfig() and husky.physics == PhysicsConfig(friction_cone=False)
+    assert config_hash(p3at.physics) == config_hash(PhysicsConfig())
+    assert RunConfig(robot="husky", physics=PhysicsConfig(friction_cone=True)).physics.friction_cone is True
+    assert p3at.with_robot("husky").physics.friction_cone is False      # the robot's own model moves
+    assert husky.with_robot("p3at").physics == PhysicsConfig()
+    assert RunConfig.from_dict(husky.to_dict()) == husky
+    path = tmp_path / "pyramid.toml"
+    path.write_text('base = "p3at"\nname = "p3at-pyramid"\nfriction_cone = false\n')
+    spec, _ = load_robot_file(path)
+    assert spec.friction_cone is False and RunConfig(robot=spec).physics.friction_cone is False
+
+
 @pytest.mark.parametrize("text, message", [
     ('base = "p3at"\nwings = 2\n', "unknown key wings"),
+    ('base = "p3at"\nfriction_cone = 2\n', "friction_cone must be"),
     ('name = "x"\nmass_kg = 3.0\n', "missing base_height_m"),
     ('base = "p4at"\n', "base 'p4at' is not a registered robot"),
     ('base = "p3at"\nurdf = "nowhere.urdf"\n', "nowhere.urdf does not exist"),

@@ -201,6 +201,14 @@ class RobotSpec:
     scale : RobotScale or None
         What travlib asks of the robot (patch, drive speed, label, starts, planning grid) where it
         departs from :data:`SCALE_RULES`; ``None``: all by the rules (:meth:`scaled` gives the values).
+    friction_cone : bool or None
+        The friction model of the robot's runs where the physics leaves it open
+        (:class:`~travlib.sim.physics.PhysicsConfig` ``friction_cone`` ``None``;
+        :class:`~travlib.sim.run_config.RunConfig` fills it in): ``False`` Bullet's friction
+        pyramid, ``None`` or ``True`` pybullet's default cone, under which tyres with anisotropic
+        friction steer according to the robot's heading in the world (``PhysicsConfig``'s docstring,
+        chapter 4). A tyre's friction is grounded under one model: the P3-AT's was fitted under the
+        cone, so it keeps it until it is fitted again.
     """
 
     name: str
@@ -233,8 +241,12 @@ class RobotSpec:
     drive: str | None = field(default=None, metadata={OMIT_IF_NONE: True})
     caster_radius_m: float | None = field(default=None, metadata={OMIT_IF_NONE: True})
     scale: RobotScale | None = field(default=None, metadata={OMIT_IF_NONE: True})
+    friction_cone: bool | None = field(default=None, metadata={OMIT_IF_NONE: True})
 
     def __post_init__(self) -> None:
+        if self.friction_cone is not None and not isinstance(self.friction_cone, bool):
+            raise TravlibError(f"robot {self.name!r}: friction_cone must be true, false or empty, "
+                               f"got {self.friction_cone!r}")
         if self.drive not in (None, *DRIVES):
             raise TravlibError(f"robot {self.name!r}: drive must be one of {', '.join(DRIVES)}, "
                                f"got {self.drive!r}")
@@ -468,8 +480,12 @@ TYRE_CANDIDATES = {"gazebo": (P3AT.wheel_radius_m, P3AT.wheel_width_m), "datashe
 #: Measured on chapter 2's strips: with the P3-AT's torque-to-weight-and-tyre ratio (18 N m) and rigid
 #: tyres the robot climbs a 5 cm step and stalls at 8 cm, its rear wheels unable to follow the front
 #: ones up (traction-limited: 60 N m does not help, tyre friction 1.3 does); with the compliant tyres
-#: and 30 N m it climbs a 10 cm step (a kerb, which a Husky is sold to climb) and stalls at 15 cm,
-#: climbs 30 degree ramps, not 35, and turns 70 to 80 degrees in place within its 3.0 s turn window.
+#: and 30 N m it climbs a 10 cm step (a kerb, which a Husky is sold to climb) and stalls at 15 cm.
+#: Its runs use Bullet's friction pyramid (``friction_cone=False``): under pybullet's default cone its
+#: anisotropic tyres steer according to the world heading (chapter 4) and it turned 70 to 80 degrees in
+#: place within its 3.0 s turn window and stalled on a 35 degree ramp; with the pyramid it turns 90 to
+#: 107 degrees and climbs 35 degrees (tyre friction 1 holds it up to 45), the rest of chapter 2's table
+#: unchanged.
 #: The chassis body between the wheels is 0.42 m wide (the wheels' inner faces are 0.456 m apart) and
 #: its top plate spans the fenders (0.67 m).
 HUSKY = RobotSpec(
@@ -495,10 +511,12 @@ HUSKY = RobotSpec(
     chassis_friction=0.5,
     wheel_contact_stiffness_npm=1.0e4,
     wheel_contact_damping_nspm=700.0,
+    friction_cone=False,
     sources="Clearpath husky_description husky.urdf.xacro / wheel.urdf.xacro (chassis 0.9874 x 0.5709 x "
             "0.2475 m, wheelbase 0.512 m, track 0.5708 m, tyres r 0.1651 m x 0.1143 m, masses 46.03 + 4 x "
             "2.637 kg); Husky A200 datasheet (130 mm clearance, 670 mm width, 1.0 m/s); chosen, not fitted: "
-            "30 N m per wheel, compliant pneumatic tyres (1e4 N/m), tyre friction as the P3-AT's (chapter 2)",
+            "30 N m per wheel, compliant pneumatic tyres (1e4 N/m), tyre friction as the P3-AT's, "
+            "Bullet's friction pyramid (chapters 2 and 4)",
 )
 
 #: Registry of robots by name.

@@ -108,7 +108,8 @@ class RunConfig:
         variant such as :func:`travlib.sim.behaviour.behaviour_table`'s torque limits), or a
         robot file (read here: the config holds its values, not its path).
     physics : PhysicsConfig
-        Physics settings (production defaults).
+        Physics settings (production defaults); a ``friction_cone`` left ``None`` is filled with the
+        robot's own (:class:`~travlib.robot_spec.RobotSpec` ``friction_cone``) when it has one.
 
     The fields left ``None`` are filled from the robot when the config is made, so the config
     (and every hash of it) holds numbers; :meth:`with_robot` moves a config to another robot
@@ -146,6 +147,9 @@ class RunConfig:
                 object.__setattr__(self, name, value)
         if isinstance(self.physics, dict):
             object.__setattr__(self, "physics", PhysicsConfig.from_dict(self.physics))
+        own_cone = get_robot(self.robot).friction_cone
+        if self.physics.friction_cone is None and own_cone is not None:   # the robot's friction model
+            object.__setattr__(self, "physics", replace(self.physics, friction_cone=own_cone))
         for name in ("speed_mps", "max_duration_s", "stuck_time_s", "sample_rate_hz", "flip_angle_rad",
                      "fall_drop_m", "fall_window_s", "fall_depth_m", "start_max_spread_m",
                      "start_max_slope_rad", "turn_angle_rad", "turn_window_factor"):
@@ -182,7 +186,11 @@ class RunConfig:
         to what the old robot gives a field left ``None``) becomes the new robot's, others are kept."""
         robot = get_robot(robot) if isinstance(robot, dict) or is_robot_file(robot) else robot
         old = _robot_values(self.robot_spec.scaled)
-        return replace(self, robot=robot, **{k: None for k, v in old.items() if getattr(self, k) == v})
+        physics = self.physics
+        if physics.friction_cone == self.robot_spec.friction_cone:          # the old robot's own model
+            physics = replace(physics, friction_cone=None)
+        return replace(self, robot=robot, physics=physics,
+                       **{k: None for k, v in old.items() if getattr(self, k) == v})
 
     def to_dict(self) -> dict:
         """Plain JSON-able data, physics and robot nested (:func:`travlib.config.to_dict`, the one

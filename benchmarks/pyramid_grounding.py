@@ -13,7 +13,7 @@ under the physics it will run with.
 Measured (December 2026): the fit moves friction to 0.85, the lateral ratio to 1.0, the contact to
 ``softer`` and the texture to 0, which raises the run agreement on its training terrains from 0.842 to
 0.907 and *lowers* it on the held-out ones from 0.875 to 0.833 (score 1.253 -> 1.210): it fits the
-training terrains' few runs (a change of 5 of 139), not the physics. The candidate with the values
+training terrains' runs (9 more of 139 agree), not the physics. The candidate with the values
 fitted under the cone holds out better than anything the fit found, and better than production after
 its own fit (1.245); a move to the pyramid keeps them. The fit sees straight runs only, which say
 little about the lateral ratio that turning depends on.

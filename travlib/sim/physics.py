@@ -108,7 +108,9 @@ class PhysicsConfig:
         turns at 0.93 of the no-slip rate heading 15 degrees and at 0.17 heading 75 (a 90-degree
         period: the friction directions are the world's axes; bullet3 issue 2590), where the
         pyramid gives 0.63 to 0.79 (``benchmarks/steering_candidates.py``, chapter 4). ``None``
-        keeps the hashes of the configs made before the field existed.
+        keeps the hashes of the configs made before the field existed; a
+        :class:`~travlib.sim.run_config.RunConfig` fills it with its robot's own model
+        (:class:`~travlib.robot_spec.RobotSpec` ``friction_cone``: the Husky's is the pyramid).
     """
 
     timestep_s: float = 1.0 / 20.0

@@ -92,7 +92,6 @@ def drive_table(drive: dict) -> pd.DataFrame:
     return pd.DataFrame(rows).T
 
 
-
 def steering_candidates_table(results: dict) -> pd.DataFrame:
     """``benchmarks/results/steering_candidates.json`` as a table, production first: per tyre contact,
     the flat-ground poses below a quarter of the no-slip yaw rate at each speed ratio ``a``, the Gazebo
@@ -124,6 +123,7 @@ def turn_physics_table(results: dict) -> pd.DataFrame:
     out = pd.DataFrame(rows).T
     out.index.names = ["turn CNN trained on", "scored on"]
     return out
+
 
 def parting_runs(replay_dir, n: int = 4) -> pd.DataFrame:
     """Up to ``n`` replayed runs where the two robots' outcomes differ (both kinds of disagreement,

@@ -339,7 +339,6 @@ def hole_balance(configs: dict | None = None, duration_s: float = 16.0):
     return pd.DataFrame(rows).T
 
 
-
 def yaw_rate_ratio(config: RunConfig, start, speed_ratio: float, duration_s: float = 4.0,
                    ground: Heightmap | None = None) -> float:
     """The robot's yaw rate under tyre speeds ``(speed_ratio v, v)`` over the no-slip rate.

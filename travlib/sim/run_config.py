@@ -141,15 +141,15 @@ class RunConfig:
     def __post_init__(self) -> None:
         if isinstance(self.robot, dict) or is_robot_file(self.robot):
             object.__setattr__(self, "robot", get_robot(self.robot))   # a file's values, not its path
-        scale = get_robot(self.robot).scaled
+        spec = get_robot(self.robot)
+        scale = spec.scaled
         for name, value in _robot_values(scale).items():
             if getattr(self, name) is None:
                 object.__setattr__(self, name, value)
         if isinstance(self.physics, dict):
             object.__setattr__(self, "physics", PhysicsConfig.from_dict(self.physics))
-        own_cone = get_robot(self.robot).friction_cone
-        if self.physics.friction_cone is None and own_cone is not None:   # the robot's friction model
-            object.__setattr__(self, "physics", replace(self.physics, friction_cone=own_cone))
+        if self.physics.friction_cone is None and spec.friction_cone is not None:   # the robot's own model
+            object.__setattr__(self, "physics", replace(self.physics, friction_cone=spec.friction_cone))
         for name in ("speed_mps", "max_duration_s", "stuck_time_s", "sample_rate_hz", "flip_angle_rad",
                      "fall_drop_m", "fall_window_s", "fall_depth_m", "start_max_spread_m",
                      "start_max_slope_rad", "turn_angle_rad", "turn_window_factor"):
